@@ -1,0 +1,3 @@
+from hetform.cli import main
+
+main()

@@ -1,0 +1,1090 @@
+"""Closed-loop dynamics: velocity field, linearization, reduction, Lyapunov certificates.
+
+The model (docs/theory.md, Sec. "Model"; paper eq. (agent_dynamics),
+(gradient_control), (bearing_gradient_control) with the closed-loop sign of
+Sec. V): single integrators ``p_i' = u_i`` in the plane and, for every
+directed edge ``i -> j`` (agent ``i`` alone acts, ``z_ij = p_j - p_i``),
+
+* distance edge (gain ``k``, desired distance ``d*``)::
+
+      u_i += k * e * z_ij / (2 d*^2),     e = |z_ij|^2 - d*^2
+
+* bearing edge (gain ``k``, desired unit bearing ``g*``)::
+
+      u_i += k * |z*_ij| * (g_ij - g*_ij),   g_ij = z_ij / |z_ij|
+
+  where ``|z*_ij|`` is the length of the edge in the *target* shape (a
+  constant of the controller).
+
+The analysis pipeline is::
+
+    jacobian  ->  trivial_motions  ->  reduced_matrix  ->  eigenvalues
+              ->  lyapunov_certificate  ->  check_certificate (independent re-check)
+
+and :func:`stability` runs all of it and returns a frozen :class:`Stability`.
+
+Complexity: :func:`velocity` and :func:`jacobian` cost O(n + m); the
+reduction (a complete QR of the trivial motions), the eigen-decomposition and
+the Lyapunov solve are dense and cost O(n^3) time and O(n^2) memory.  Dense
+linear algebra is used for ``2n <= DENSE_LIMIT``; beyond that it still works
+but warns.  The Jacobian is block triangular over the strongly connected
+components of the sensing graph (agent ``i``'s row only involves ``i`` and the
+heads of its out-edges); a later step can exploit this by analysing the
+diagonal blocks separately (``jacobian(..., sparse=True)`` and
+:func:`edge_blocks` are the hooks for it).  That is not implemented yet.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse
+
+from hetform.errors import HetformWarning
+from hetform.model import BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
+
+__all__ = [
+    "Certificate",
+    "CertificateCheck",
+    "Mode",
+    "ReducedSystem",
+    "Stability",
+    "check_certificate",
+    "edge_blocks",
+    "jacobian",
+    "lyapunov_certificate",
+    "reduced_matrix",
+    "resolve_gains",
+    "stability",
+    "trivial_motions",
+    "velocity",
+]
+
+# ----------------------------------------------------------------- tolerances
+#: Stability: the nontrivial spectral abscissa must be below ``-STABILITY_RTOL * |A_red|_2``
+#: (relative, so the verdict does not change when every gain is scaled).
+STABILITY_RTOL = 1e-8
+#: The target is an equilibrium when ``max_i |u_i(target)| <= EQUILIBRIUM_RTOL * max_e |k_e| L_e``
+#: (``L_e`` = ``d*`` or ``|z*|``); matches ``hetform.shape.CONSTRAINT_TOL`` to first order.
+EQUILIBRIUM_RTOL = 1e-6
+#: The trivial motions are in the kernel of J when ``|J T|_F <= ZERO_EIG_RTOL * |J|_F``.
+ZERO_EIG_RTOL = 1e-8
+#: Certificate re-check: ``P`` is positive definite when Cholesky succeeds and
+#: ``lambda_min(P) > PD_RTOL * lambda_max(P)``.
+PD_RTOL = 1e-12
+#: Certificate re-check: ``lambda_max(A^T P + P A) < -LYAP_RTOL * 2 |A|_2 |P|_2``
+#: (a margin well above the rounding error of forming ``A^T P + P A``).
+LYAP_RTOL = 1e-10
+#: Certificate re-check: relative residual of the Lyapunov equation,
+#: ``|A_s^T P + P A_s + Q|_F / (2 |A_s|_F |P|_F + |Q|_F) <= RESIDUAL_RTOL``.
+RESIDUAL_RTOL = 1e-8
+#: Certificate re-check: ``|P - P^T|_F <= SYMMETRY_RTOL * |P|_F`` for the solver's raw output.
+SYMMETRY_RTOL = 1e-8
+#: A trivial-motion generator whose norm is below ``TRIVIAL_RTOL * sqrt(n) * diameter``
+#: is dropped (e.g. the rotation of a target whose agents all coincide).
+TRIVIAL_RTOL = 1e-12
+#: Largest ``2n`` analysed densely without a warning.
+DENSE_LIMIT = 2000
+#: How many slowest modes :func:`stability` describes.
+N_SLOWEST_MODES = 3
+#: An agent is listed in a mode's description when its displacement is at least
+#: this fraction of the largest one in that mode.
+MODE_AGENT_SHARE = 0.5
+
+_EYE2 = np.eye(2)
+
+
+# ------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class ReducedSystem:
+    """The Jacobian and its restriction to the complement of the trivial motions.
+
+    With ``T`` (2n x t) an orthonormal basis of the trivial motions and ``Q``
+    (2n x (2n - t)) one of its orthogonal complement, ``J T = 0`` makes
+    ``[T Q]^T J [T Q] = [[0, T^T J Q], [0, Q^T J Q]]`` block upper triangular,
+    so ``spec(J) = {0 (x t)} U spec(A)`` with ``A = Q^T J Q`` (docs/theory.md).
+
+    Attributes
+    ----------
+    A : ndarray, shape (2n - t, 2n - t)
+        The reduced matrix ``Q^T J Q``: the linearized dynamics of the shape
+        coordinates ``y = Q^T (p - p*)``.
+    Q : ndarray, shape (2n, 2n - t)
+        Orthonormal basis of the orthogonal complement of the trivial motions.
+    T : ndarray, shape (2n, t)
+        Orthonormal basis of the trivial motions (:func:`trivial_motions`).
+    J : ndarray, shape (2n, 2n)
+        The full analytic Jacobian at the target.
+    coupling : ndarray, shape (t, 2n - t)
+        ``T^T J Q``: how the shape error drives the trivial (drift) coordinates.
+    trivial_dim : int
+        ``t``.
+    invariance_residual : float
+        ``|J T|_F``; zero (up to rounding) exactly when the reduction is valid.
+    """
+
+    A: np.ndarray
+    Q: np.ndarray
+    T: np.ndarray
+    J: np.ndarray
+    coupling: np.ndarray
+    trivial_dim: int
+    invariance_residual: float
+
+
+@dataclass(frozen=True)
+class CertificateCheck:
+    """Independent re-check of a claimed Lyapunov matrix ``P`` for ``y' = A y``.
+
+    Attributes
+    ----------
+    ok : bool
+        Every check below passed.
+    reasons : tuple of str
+        Why ``ok`` is False (empty when it is True).
+    symmetry_error : float
+        ``|P - P^T|_F / |P|_F`` of the matrix as given (before symmetrizing).
+    cholesky_ok : bool
+        Cholesky factorization of the symmetrized ``P`` succeeded.
+    min_eig_P, max_eig_P : float
+        Extreme eigenvalues of the symmetrized ``P``.
+    max_eig_lyap : float
+        ``lambda_max(A^T P + P A)`` (must be < 0).
+    residual : float
+        Relative residual of the Lyapunov equation that ``P`` claims to solve
+        (NaN when no right-hand side was given).
+    tolerances : dict
+        The tolerances used, by name.
+    """
+
+    ok: bool
+    reasons: tuple[str, ...]
+    symmetry_error: float
+    cholesky_ok: bool
+    min_eig_P: float
+    max_eig_P: float
+    max_eig_lyap: float
+    residual: float
+    tolerances: Mapping[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "ok": bool(self.ok),
+            "reasons": list(self.reasons),
+            "symmetry_error": _f(self.symmetry_error),
+            "cholesky_ok": bool(self.cholesky_ok),
+            "min_eig_P": _f(self.min_eig_P),
+            "max_eig_P": _f(self.max_eig_P),
+            "max_eig_lyap": _f(self.max_eig_lyap),
+            "residual": _f(self.residual),
+            "tolerances": {k: _f(v) for k, v in self.tolerances.items()},
+        }
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """A quadratic Lyapunov function ``V(y) = y^T P y`` for the reduced linearization ``y' = A y``.
+
+    Attributes
+    ----------
+    P : ndarray
+        Symmetric reduced Lyapunov matrix.
+    min_eig_P : float
+        ``lambda_min(P)`` (> 0 for a valid certificate).
+    max_eig_lyap : float
+        ``lambda_max(A^T P + P A)`` (< 0 for a valid certificate).
+    margin : float
+        Certified exponential rate of ``|y|``:
+        ``-lambda_max(A^T P + P A) / (2 lambda_max(P))``; then
+        ``|y(t)| <= sqrt(cond(P)) exp(-margin t) |y(0)|``.  NaN when invalid.
+    method : str
+        How ``P`` was obtained.
+    shift : float
+        The decay-rate shift ``alpha`` used in the solve (0 for the plain equation).
+    check : CertificateCheck
+        The independent re-check; ``valid`` is ``check.ok``.
+    """
+
+    P: np.ndarray
+    min_eig_P: float
+    max_eig_lyap: float
+    margin: float
+    method: str
+    shift: float
+    check: CertificateCheck
+
+    @property
+    def valid(self) -> bool:
+        return self.check.ok
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "P": [[float(x) for x in row] for row in np.asarray(self.P)],
+            "min_eig_P": _f(self.min_eig_P),
+            "max_eig_lyap": _f(self.max_eig_lyap),
+            "margin": _f(self.margin),
+            "method": self.method,
+            "shift": _f(self.shift),
+            "valid": bool(self.valid),
+            "check": self.check.to_dict(),
+        }
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A slow mode of the reduced linearization.
+
+    Attributes
+    ----------
+    eigenvalue : complex
+    agents : tuple of str
+        Ids of the agents that move most in this mode (displacement at least
+        ``MODE_AGENT_SHARE`` of the largest), largest first.
+    weights : tuple of float
+        Their displacement relative to the largest one (the first is 1.0).
+    description : str
+        Human-readable summary, e.g. ``"-0.5: mostly C (1.00), D (0.62)"``.
+    """
+
+    eigenvalue: complex
+    agents: tuple[str, ...]
+    weights: tuple[float, ...]
+    description: str
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "eigenvalue": _c(self.eigenvalue),
+            "agents": list(self.agents),
+            "weights": [float(w) for w in self.weights],
+            "description": self.description,
+        }
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Local exponential stability verdict of the target shape, with its evidence.
+
+    What is certified (docs/theory.md, "What is certified"): local exponential
+    stability of the set of translated (plus rotated for distance-only, plus
+    scaled for bearing-only formations) copies of the target shape; every
+    trajectory starting near it converges exponentially to one such copy.
+
+    Attributes
+    ----------
+    spectral_abscissa : float
+        Largest real part of the nontrivial eigenvalues (``-inf`` when there are
+        none, i.e. a single agent).
+    rate : float
+        ``-spectral_abscissa``: the asymptotic exponential rate of the shape error.
+    stable : bool
+        ``spectral_abscissa < -threshold`` AND the target is an equilibrium AND
+        the trivial motions are in the kernel of J (else the linearization says
+        nothing about the target; see ``reasons``).
+    eigenvalues : tuple of complex
+        Nontrivial eigenvalues (spectrum of ``A_red``), real part descending.
+    slowest_modes : tuple of Mode
+        The first few eigenvalues (one per conjugate pair) and the agents
+        that move most in each.
+    trivial_dim : int
+        Number of trivial motions ``t`` removed (2, or 3 for pure classes).
+    zero_eigs_check : float
+        ``|J T|_F``: how far the t trivial directions are from being exact
+        zero modes of the full J (0 up to rounding).
+    certificate : Certificate or None
+        Lyapunov certificate of the reduced system (None when not stable).
+    certified : bool
+        ``stable`` AND the certificate passed its independent re-check.
+    tol : float
+        Relative stability tolerance used.
+    threshold : float
+        Absolute threshold ``tol * |A_red|_2`` the abscissa is compared with.
+    equilibrium_residual : float
+        ``max_i |u_i(target)| / max_e |k_e| L_e``.
+    reasons : tuple of str
+        Why ``stable`` or ``certified`` is False (empty when certified).
+    tolerances : dict
+        Every tolerance used, by name.
+    """
+
+    spectral_abscissa: float
+    rate: float
+    stable: bool
+    eigenvalues: tuple[complex, ...]
+    slowest_modes: tuple[Mode, ...]
+    trivial_dim: int
+    zero_eigs_check: float
+    certificate: Certificate | None
+    certified: bool
+    tol: float
+    threshold: float
+    equilibrium_residual: float
+    reasons: tuple[str, ...] = ()
+    tolerances: Mapping[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-Python (JSON-ready) view; complex numbers become ``{"re", "im"}``."""
+        return {
+            "spectral_abscissa": _f(self.spectral_abscissa),
+            "rate": _f(self.rate),
+            "stable": bool(self.stable),
+            "eigenvalues": [_c(z) for z in self.eigenvalues],
+            "slowest_modes": [m.to_dict() for m in self.slowest_modes],
+            "trivial_dim": int(self.trivial_dim),
+            "zero_eigs_check": _f(self.zero_eigs_check),
+            "certificate": None if self.certificate is None else self.certificate.to_dict(),
+            "certified": bool(self.certified),
+            "tol": _f(self.tol),
+            "threshold": _f(self.threshold),
+            "equilibrium_residual": _f(self.equilibrium_residual),
+            "reasons": list(self.reasons),
+            "tolerances": {k: _f(v) for k, v in self.tolerances.items()},
+        }
+
+
+def _f(x: float) -> float | None:
+    """A float for JSON: non-finite values become None."""
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def _c(z: complex) -> dict[str, float]:
+    return {"re": float(z.real), "im": float(z.imag)}
+
+
+# --------------------------------------------------------------- edge data
+@dataclass(frozen=True)
+class _EdgeArrays:
+    tails: np.ndarray  # (m,) int
+    heads: np.ndarray  # (m,) int
+    is_dist: np.ndarray  # (m,) bool
+    dstar: np.ndarray  # (m,) desired distance (nan on bearing edges)
+    gstar: np.ndarray  # (m, 2) desired bearing (nan on distance edges)
+    gains: np.ndarray  # (m,)
+    zstar: np.ndarray  # (m,) |z*| in the target (used by bearing edges)
+
+
+def resolve_gains(formation: Formation, gains: Sequence[float] | np.ndarray | None) -> np.ndarray:
+    """The gain of every edge, in edge order, as a float array of length m.
+
+    Parameters
+    ----------
+    formation : Formation
+    gains : sequence of float or None
+        Explicit gains (length m, edge order); they override ``Edge.gain``.
+        When None, every edge must carry ``Edge.gain``.
+
+    Raises
+    ------
+    ValueError
+        A gain is missing, the vector has the wrong length, or a gain is not finite.
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation([("A", "distance", (0, 0)), ("B", "bearing", (1, 0))],
+    ...                    [("A", "B", None, 2.0), ("B", "A")])
+    >>> resolve_gains(f, [1.0, 3.0]).tolist()
+    [1.0, 3.0]
+    >>> resolve_gains(f, None)
+    Traceback (most recent call last):
+    ...
+    ValueError: edge B->A has no gain: set its gain in the spec or pass a gains vector of length 2
+    """
+    m = formation.m
+    if gains is None:
+        out = np.empty(m)
+        for k, e in enumerate(formation.edges):
+            if e.gain is None:
+                raise ValueError(
+                    f"edge {formation.edge_key(e)} has no gain: set its gain in the spec "
+                    f"or pass a gains vector of length {m}"
+                )
+            out[k] = e.gain
+    else:
+        out = np.asarray(gains, dtype=float).reshape(-1)
+        if out.shape != (m,):
+            raise ValueError(
+                f"gains vector has length {out.size}, expected {m} (one per edge, in edge order)"
+            )
+    bad = ~np.isfinite(out)
+    if bad.any():
+        e = formation.edges[int(np.flatnonzero(bad)[0])]
+        raise ValueError(f"gain of edge {formation.edge_key(e)} is not finite")
+    return out
+
+
+def _as_positions(formation: Formation, p: np.ndarray | Sequence, what: str) -> np.ndarray:
+    arr = np.asarray(p, dtype=float)
+    if arr.shape == (2 * formation.n,):
+        arr = arr.reshape(formation.n, 2)
+    if arr.shape != (formation.n, 2):
+        raise ValueError(f"{what} must have shape ({formation.n}, 2), got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{what} contains non-finite values")
+    return arr
+
+
+def _edge_arrays(formation: Formation, gains, target) -> _EdgeArrays:
+    m = formation.m
+    tails = np.array([e.tail for e in formation.edges], dtype=int)
+    heads = np.array([e.head for e in formation.edges], dtype=int)
+    is_dist = np.array([e.kind == DISTANCE for e in formation.edges], dtype=bool)
+    dstar = np.full(m, np.nan)
+    gstar = np.full((m, 2), np.nan)
+    for k, e in enumerate(formation.edges):
+        if e.kind == DISTANCE:
+            dstar[k] = e.distance
+        else:
+            gstar[k] = e.bearing
+    k_arr = resolve_gains(formation, gains)
+    tgt = _as_positions(formation, target, "target")
+    zs = np.linalg.norm(tgt[heads] - tgt[tails], axis=1) if m else np.zeros(0)
+    bad = (~is_dist) & ~(zs > 0)
+    if bad.any():
+        e = formation.edges[int(np.flatnonzero(bad)[0])]
+        raise ValueError(
+            f"bearing edge {formation.edge_key(e)} has zero length in the target shape "
+            "(its controller gain scale |z*| is undefined)"
+        )
+    return _EdgeArrays(tails, heads, is_dist, dstar, gstar, k_arr, zs)
+
+
+def _zero_length_check(formation: Formation, ea: _EdgeArrays, r: np.ndarray) -> None:
+    bad = (~ea.is_dist) & ~(r > 0)
+    if bad.any():
+        e = formation.edges[int(np.flatnonzero(bad)[0])]
+        raise ValueError(f"bearing edge {formation.edge_key(e)} has zero length: bearing undefined")
+
+
+# ------------------------------------------------------------------ velocity
+def velocity(
+    formation: Formation,
+    positions: np.ndarray | Sequence,
+    gains: Sequence[float] | np.ndarray | None,
+    target: np.ndarray | Sequence,
+) -> np.ndarray:
+    """Closed-loop velocity field ``u(p)``, shape (n, 2).
+
+    Parameters
+    ----------
+    formation : Formation
+    positions : array_like, shape (n, 2) (or flat 2n)
+        Where to evaluate.
+    gains : sequence of float or None
+        Per-edge gains overriding ``Edge.gain`` (see :func:`resolve_gains`).
+    target : array_like, shape (n, 2)
+        Target shape; only its edge lengths ``|z*_ij|`` are used (bearing law scale).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+
+    Raises
+    ------
+    ValueError
+        Missing gain, bad shapes, or a bearing edge of zero length.
+
+    Notes
+    -----
+    Implements paper eq. (gradient_control) and (bearing_gradient_control)
+    with the sign of the closed loop of Sec. V and ``z_ij = p_j - p_i``:
+    ``u_i = sum_{i->j distance} k e z_ij / (2 d*^2) + sum_{i->j bearing} k |z*_ij| (g_ij - g*_ij)``.
+    Cost O(n + m).
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation([("A", "distance", (0, 0)), ("B", "bearing", (2, 0))],
+    ...                    [("A", "B", 1.0, 1.0), ("B", "A", None, 1.0)])
+    >>> velocity(f, [[0, 0], [2, 0]], None, [[0, 0], [2, 0]]).round(3).tolist()
+    [[3.0, 0.0], [0.0, 0.0]]
+    """
+    ea = _edge_arrays(formation, gains, target)
+    p = _as_positions(formation, positions, "positions")
+    u = np.zeros((formation.n, 2))
+    if formation.m == 0:
+        return u
+    z = p[ea.heads] - p[ea.tails]
+    r = np.linalg.norm(z, axis=1)
+    contrib = np.zeros_like(z)
+    d = ea.is_dist
+    if d.any():
+        e = r[d] ** 2 - ea.dstar[d] ** 2
+        contrib[d] = (ea.gains[d] * e / (2.0 * ea.dstar[d] ** 2))[:, None] * z[d]
+    b = ~d
+    if b.any():
+        _zero_length_check(formation, ea, r)
+        g = z[b] / r[b][:, None]
+        contrib[b] = (ea.gains[b] * ea.zstar[b])[:, None] * (g - ea.gstar[b])
+    np.add.at(u, ea.tails, contrib)
+    return u
+
+
+# ------------------------------------------------------------------ Jacobian
+def edge_blocks(
+    formation: Formation,
+    target: np.ndarray | Sequence,
+    gains: Sequence[float] | np.ndarray | None,
+    *,
+    at: np.ndarray | Sequence | None = None,
+) -> np.ndarray:
+    """``M_e = d u_i / d z_ij`` for every edge ``e = i -> j``, shape (m, 2, 2).
+
+    Distance edge: ``k / (2 d*^2) (2 z z^T + e I)`` (``= k g g^T`` when ``e = 0``);
+    bearing edge: ``k |z*| / |z| (I - g g^T)`` (``= k (I - g g^T)`` at the target).
+    Evaluated at ``at`` (default: the target).  The Jacobian has
+    ``J[i, j] += M_e`` and ``J[i, i] -= M_e`` (2 x 2 blocks).
+    """
+    ea = _edge_arrays(formation, gains, target)
+    p = _as_positions(formation, target if at is None else at, "positions")
+    m = formation.m
+    blocks = np.zeros((m, 2, 2))
+    if m == 0:
+        return blocks
+    z = p[ea.heads] - p[ea.tails]
+    r = np.linalg.norm(z, axis=1)
+    zzT = z[:, :, None] * z[:, None, :]
+    d = ea.is_dist
+    if d.any():
+        e = r[d] ** 2 - ea.dstar[d] ** 2
+        c = ea.gains[d] / (2.0 * ea.dstar[d] ** 2)
+        blocks[d] = c[:, None, None] * (2.0 * zzT[d] + e[:, None, None] * _EYE2)
+    b = ~d
+    if b.any():
+        _zero_length_check(formation, ea, r)
+        rb = r[b]
+        proj = _EYE2 - zzT[b] / (rb**2)[:, None, None]
+        blocks[b] = (ea.gains[b] * ea.zstar[b] / rb)[:, None, None] * proj
+    return blocks
+
+
+def jacobian(
+    formation: Formation,
+    target: np.ndarray | Sequence,
+    gains: Sequence[float] | np.ndarray | None,
+    *,
+    at: np.ndarray | Sequence | None = None,
+    sparse: bool = False,
+) -> np.ndarray | scipy.sparse.csr_array:
+    """Analytic Jacobian of :func:`velocity`, shape (2n, 2n), coordinates ``[x1, y1, x2, y2, ...]``.
+
+    Parameters
+    ----------
+    formation : Formation
+    target : array_like, shape (n, 2)
+        Target shape: the linearization point (unless ``at`` is given) and the
+        source of the bearing scales ``|z*_ij|``.
+    gains : sequence of float or None
+        See :func:`resolve_gains`.
+    at : array_like, optional
+        Evaluate at these positions instead of the target (for tests and
+        for linearizing along a trajectory).
+    sparse : bool
+        Return a ``scipy.sparse.csr_array`` (8 m nonzeros at most) instead of a
+        dense array.
+
+    Returns
+    -------
+    ndarray or csr_array
+
+    Notes
+    -----
+    See :func:`edge_blocks` for the per-edge blocks; docs/theory.md,
+    "Linearization", for the derivation.  Cost O(n + m) (plus O(n^2) to
+    allocate the dense array).
+    """
+    blocks = edge_blocks(formation, target, gains, at=at)
+    n2 = 2 * formation.n
+    tails = np.array([e.tail for e in formation.edges], dtype=int)
+    heads = np.array([e.head for e in formation.edges], dtype=int)
+    a = np.arange(2)
+    shape = (formation.m, 2, 2)
+    # blocks[e, a, b] = d u_{tail, a} / d z_b  ->  +M at (tail, head), -M at (tail, tail)
+    rows = np.broadcast_to(2 * tails[:, None, None] + a[None, :, None], shape).ravel()
+    cols_h = np.broadcast_to(2 * heads[:, None, None] + a[None, None, :], shape).ravel()
+    cols_t = np.broadcast_to(2 * tails[:, None, None] + a[None, None, :], shape).ravel()
+    r = np.concatenate([rows, rows])
+    c = np.concatenate([cols_h, cols_t])
+    v = np.concatenate([blocks.ravel(), -blocks.ravel()])
+    if sparse:
+        return scipy.sparse.coo_array((v, (r, c)), shape=(n2, n2)).tocsr()
+    J = np.zeros((n2, n2))
+    np.add.at(J, (r, c), v)
+    return J
+
+
+# ----------------------------------------------------------- trivial motions
+def trivial_motions(formation: Formation, target: np.ndarray | Sequence) -> np.ndarray:
+    """Orthonormal basis (2n x t) of the trivial motions of the class at the target.
+
+    Translations always (x, then y); plus the infinitesimal rotation about the
+    centroid for distance-only formations; plus the scaling about the
+    centroid for bearing-only formations (``formation.formation_class``).
+
+    A generator that vanishes (all agents at one point) is dropped, so ``t``
+    can be smaller than expected on degenerate targets.
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation([("A", "distance", (0, 0)), ("B", "distance", (1, 0))], [("A", "B")])
+    >>> trivial_motions(f, f.sketch()).shape
+    (4, 3)
+    """
+    n = formation.n
+    if n == 0:
+        raise ValueError("a formation with no agents has no trivial motions")
+    p = _as_positions(formation, target, "target")
+    cols = []
+    tx = np.zeros((n, 2))
+    tx[:, 0] = 1.0
+    ty = np.zeros((n, 2))
+    ty[:, 1] = 1.0
+    cols += [tx.ravel(), ty.ravel()]
+    c = p - p.mean(axis=0)
+    scale = max(float(np.abs(p).max()), 1.0) * np.sqrt(n)
+    cls = formation.formation_class
+    if cls == DISTANCE_ONLY:
+        rot = np.column_stack([-c[:, 1], c[:, 0]]).ravel()
+        if np.linalg.norm(rot) > TRIVIAL_RTOL * scale:
+            cols.append(rot)
+    elif cls == BEARING_ONLY:
+        sca = c.ravel()
+        if np.linalg.norm(sca) > TRIVIAL_RTOL * scale:
+            cols.append(sca)
+    # The generators are mutually orthogonal already; QR only normalizes (and
+    # guards against rounding).
+    T, _ = np.linalg.qr(np.column_stack(cols))
+    return T
+
+
+def reduced_matrix(
+    formation: Formation,
+    target: np.ndarray | Sequence,
+    gains: Sequence[float] | np.ndarray | None,
+) -> ReducedSystem:
+    """Jacobian at the target restricted to the complement of the trivial motions.
+
+    Returns ``A = Q^T J Q`` where ``Q`` is an orthonormal basis of ``T^perp``.
+    Because ``J T = 0`` at an equilibrium (translations always; rotations for
+    distance-only, scalings for bearing-only formations), in the basis
+    ``[T Q]`` the Jacobian is ``[[0, T^T J Q], [0, A]]``: block upper
+    triangular, so ``spec(J) = {0 (x t)} U spec(A)`` even though J is not
+    normal.  ``invariance_residual = |J T|_F`` reports how well ``J T = 0``
+    holds (it fails when the target is not an equilibrium).
+
+    Complexity: O(n^3) (complete QR of T).
+    """
+    n2 = 2 * formation.n
+    if n2 > DENSE_LIMIT:
+        warnings.warn(
+            f"dense O(n^3) analysis of a {n2}-dimensional system (DENSE_LIMIT={DENSE_LIMIT}); "
+            "the block-triangular (strongly connected component) decomposition is not "
+            "implemented yet",
+            HetformWarning,
+            stacklevel=2,
+        )
+    J = np.asarray(jacobian(formation, target, gains))
+    T = trivial_motions(formation, target)
+    t = T.shape[1]
+    full, _ = np.linalg.qr(T, mode="complete")
+    Q = full[:, t:]
+    JQ = J @ Q
+    A = Q.T @ JQ
+    coupling = T.T @ JQ
+    inv = float(np.linalg.norm(J @ T))
+    return ReducedSystem(A, Q, T, J, coupling, t, inv)
+
+
+# -------------------------------------------------------------- certificates
+def check_certificate(
+    A: np.ndarray,
+    P: np.ndarray,
+    *,
+    Q: np.ndarray | None = None,
+    shift: float = 0.0,
+    pd_rtol: float = PD_RTOL,
+    lyap_rtol: float = LYAP_RTOL,
+    residual_rtol: float = RESIDUAL_RTOL,
+    symmetry_rtol: float = SYMMETRY_RTOL,
+) -> CertificateCheck:
+    """Re-check, independently of any solver, that ``V = y^T P y`` proves ``y' = A y`` stable.
+
+    Checks: ``P`` finite and (nearly) symmetric; Cholesky of ``P_s = (P + P^T)/2``
+    succeeds and ``lambda_min(P_s) > pd_rtol * lambda_max(P_s)``;
+    ``lambda_max(A^T P_s + P_s A) < -lyap_rtol * 2 |A|_2 |P_s|_2``; and, when
+    ``Q`` is given, the relative residual of ``A_s^T P_s + P_s A_s = -Q``
+    (``A_s = A + shift I``) is at most ``residual_rtol``.
+
+    Parameters
+    ----------
+    A : ndarray (k, k)
+    P : ndarray (k, k)
+    Q : ndarray (k, k), optional
+        Right-hand side the certificate claims to solve.
+    shift : float
+        The ``alpha`` of the shifted equation (only for the residual).
+    pd_rtol, lyap_rtol, residual_rtol, symmetry_rtol : float
+        See the module constants of the same names.
+
+    Returns
+    -------
+    CertificateCheck
+        ``ok`` False with ``reasons`` when any check fails; never raises for a
+        bad certificate.
+
+    Examples
+    --------
+    >>> A = np.array([[-1.0, 5.0], [0.0, -2.0]])
+    >>> check_certificate(A, np.eye(2)).ok   # I is not a Lyapunov matrix for this A
+    False
+    """
+    A = np.asarray(A, dtype=float)
+    P = np.asarray(P, dtype=float)
+    tol = {
+        "pd_rtol": float(pd_rtol),
+        "lyap_rtol": float(lyap_rtol),
+        "residual_rtol": float(residual_rtol),
+        "symmetry_rtol": float(symmetry_rtol),
+    }
+    nan = float("nan")
+    k = A.shape[0] if A.ndim == 2 else -1
+    if A.ndim != 2 or A.shape != (k, k) or P.shape != (k, k):
+        return CertificateCheck(
+            False,
+            (f"shape mismatch: A {A.shape}, P {P.shape}",),
+            nan,
+            False,
+            nan,
+            nan,
+            nan,
+            nan,
+            tol,
+        )
+    if k == 0:
+        return CertificateCheck(True, (), 0.0, True, nan, nan, nan, nan, tol)
+    if not (np.isfinite(P).all() and np.isfinite(A).all()):
+        return CertificateCheck(
+            False, ("P or A has non-finite entries",), nan, False, nan, nan, nan, nan, tol
+        )
+    reasons: list[str] = []
+    normP = float(np.linalg.norm(P))
+    sym_err = float(np.linalg.norm(P - P.T) / normP) if normP > 0 else 0.0
+    if normP == 0:
+        reasons.append("P is zero")
+    if sym_err > symmetry_rtol:
+        reasons.append(f"P is not symmetric (relative asymmetry {sym_err:.2e} > {symmetry_rtol:g})")
+    Ps = 0.5 * (P + P.T)
+    try:
+        np.linalg.cholesky(Ps)
+        chol = True
+    except np.linalg.LinAlgError:
+        chol = False
+        reasons.append("Cholesky factorization of P failed: P is not positive definite")
+    eP = np.linalg.eigvalsh(Ps)
+    min_p, max_p = float(eP[0]), float(eP[-1])
+    if chol and not min_p > pd_rtol * abs(max_p):
+        reasons.append(
+            f"P is not safely positive definite: lambda_min = {min_p:.3e}, "
+            f"lambda_max = {max_p:.3e} (need ratio > {pd_rtol:g})"
+        )
+    L = A.T @ Ps + Ps @ A
+    L = 0.5 * (L + L.T)
+    max_l = float(np.linalg.eigvalsh(L)[-1])
+    lyap_scale = 2.0 * float(np.linalg.norm(A, 2)) * float(np.abs(eP).max())
+    if not max_l < -lyap_rtol * lyap_scale:
+        reasons.append(
+            f"A^T P + P A is not negative definite: lambda_max = {max_l:.3e} "
+            f"(need < {-lyap_rtol * lyap_scale:.3e})"
+        )
+    residual = nan
+    if Q is not None:
+        Qm = np.asarray(Q, dtype=float)
+        As = A + shift * np.eye(k)
+        R = As.T @ Ps + Ps @ As + Qm
+        denom = 2.0 * float(np.linalg.norm(As)) * float(np.linalg.norm(Ps)) + float(
+            np.linalg.norm(Qm)
+        )
+        residual = float(np.linalg.norm(R) / denom) if denom > 0 else float(np.linalg.norm(R))
+        if not residual <= residual_rtol:
+            reasons.append(f"Lyapunov equation residual {residual:.2e} exceeds {residual_rtol:g}")
+    return CertificateCheck(
+        not reasons, tuple(reasons), sym_err, chol, min_p, max_p, max_l, residual, tol
+    )
+
+
+def lyapunov_certificate(
+    A_reduced: np.ndarray,
+    *,
+    shift: float = 0.0,
+    Q: np.ndarray | None = None,
+    pd_rtol: float = PD_RTOL,
+    lyap_rtol: float = LYAP_RTOL,
+    residual_rtol: float = RESIDUAL_RTOL,
+    symmetry_rtol: float = SYMMETRY_RTOL,
+) -> Certificate:
+    """Solve ``A_s^T P + P A_s = -Q`` (``A_s = A + shift I``, ``Q = I`` by default) and re-check it.
+
+    Parameters
+    ----------
+    A_reduced : ndarray (k, k)
+        The reduced matrix (:attr:`ReducedSystem.A`).
+    shift : float
+        Decay rate ``alpha >= 0`` to certify: the solution then satisfies
+        ``A^T P + P A = -Q - 2 alpha P``, i.e. ``V' <= -2 alpha V``.  It
+        exists iff ``alpha`` is below the rate (``-spectral abscissa``).
+    Q : ndarray, optional
+        Symmetric positive definite right-hand side (default identity).
+    pd_rtol, lyap_rtol, residual_rtol, symmetry_rtol : float
+        Re-check tolerances (:func:`check_certificate`).
+
+    Returns
+    -------
+    Certificate
+        Always returned; ``valid`` (= ``check.ok``) is False, with reasons, when
+        ``A`` is not Hurwitz, the solver fails, or the re-check fails.
+
+    Notes
+    -----
+    ``scipy.linalg.solve_continuous_lyapunov(a, q)`` solves ``a X + X a^H = q``;
+    it is called with ``a = A_s^T`` and ``q = -Q`` to get ``A_s^T X + X A_s = -Q``
+    (tests/test_dynamics.py checks this convention on a non-normal matrix).
+    Bartels-Stewart: O(k^3).  The solver's answer is never trusted: see
+    :func:`check_certificate`.
+
+    Examples
+    --------
+    >>> cert = lyapunov_certificate(np.array([[-1.0, 5.0], [0.0, -2.0]]))
+    >>> cert.valid, round(cert.min_eig_P, 4) > 0
+    (True, True)
+    """
+    A = np.asarray(A_reduced, dtype=float)
+    k = A.shape[0]
+    Qm = np.eye(k) if Q is None else np.asarray(Q, dtype=float)
+    As = A + shift * np.eye(k)
+    method = "scipy.linalg.solve_continuous_lyapunov(A^T, -I)"
+    if shift:
+        method = f"scipy.linalg.solve_continuous_lyapunov((A + {shift:g} I)^T, -Q)"
+    elif Q is not None:
+        method = "scipy.linalg.solve_continuous_lyapunov(A^T, -Q)"
+    kw = dict(
+        pd_rtol=pd_rtol,
+        lyap_rtol=lyap_rtol,
+        residual_rtol=residual_rtol,
+        symmetry_rtol=symmetry_rtol,
+    )
+    solver_error = None
+    try:
+        with np.errstate(all="ignore"):
+            X = scipy.linalg.solve_continuous_lyapunov(As.T, -Qm) if k else np.zeros((0, 0))
+    except (np.linalg.LinAlgError, ValueError, scipy.linalg.LinAlgError) as exc:
+        X = np.full((k, k), np.nan)
+        solver_error = f"Lyapunov solver failed: {exc}"
+    X = np.real_if_close(np.asarray(X))
+    if np.iscomplexobj(X):
+        X = np.full((k, k), np.nan)
+    chk = check_certificate(A, X, Q=Qm, shift=shift, **kw)  # type: ignore[arg-type]
+    if solver_error is not None:
+        chk = CertificateCheck(
+            False,
+            (solver_error, *chk.reasons),
+            chk.symmetry_error,
+            chk.cholesky_ok,
+            chk.min_eig_P,
+            chk.max_eig_P,
+            chk.max_eig_lyap,
+            chk.residual,
+            chk.tolerances,
+        )
+    P = 0.5 * (X + X.T)
+    margin = float("nan")
+    if chk.ok and k:
+        margin = -chk.max_eig_lyap / (2.0 * chk.max_eig_P)
+    return Certificate(P, chk.min_eig_P, chk.max_eig_lyap, margin, method, float(shift), chk)
+
+
+# ----------------------------------------------------------------- stability
+def _sort_eigs(w: np.ndarray) -> np.ndarray:
+    return np.lexsort((-w.imag, -w.real))
+
+
+def _modes(formation: Formation, Qb: np.ndarray, w: np.ndarray, V: np.ndarray, count: int):
+    modes: list[Mode] = []
+    ids = formation.ids
+    for idx in range(len(w)):
+        if len(modes) >= count:
+            break
+        lam = complex(w[idx])
+        if lam.imag < 0 and any(
+            abs(m.eigenvalue - lam.conjugate()) <= 1e-9 * max(1, abs(lam)) for m in modes
+        ):
+            continue
+        x = (Qb @ V[:, idx]).reshape(formation.n, 2)
+        mag = np.sqrt((np.abs(x) ** 2).sum(axis=1))
+        top = float(mag.max()) if mag.size else 0.0
+        if top == 0:
+            continue
+        rel = mag / top
+        order = [i for i in np.argsort(-rel, kind="stable") if rel[i] >= MODE_AGENT_SHARE]
+        agents = tuple(ids[i] for i in order)
+        weights = tuple(float(rel[i]) for i in order)
+        lam_s = f"{lam.real:.4g}" if lam.imag == 0 else f"{lam.real:.4g}{lam.imag:+.4g}j"
+        desc = f"{lam_s}: mostly " + ", ".join(
+            f"{a} ({wt:.2f})" for a, wt in zip(agents, weights, strict=True)
+        )
+        modes.append(Mode(lam, agents, weights, desc))
+    return tuple(modes)
+
+
+def stability(
+    formation: Formation,
+    target: np.ndarray | Sequence,
+    gains: Sequence[float] | np.ndarray | None = None,
+    *,
+    tol: float = STABILITY_RTOL,
+    equilibrium_rtol: float = EQUILIBRIUM_RTOL,
+    zero_rtol: float = ZERO_EIG_RTOL,
+    certify: bool = True,
+    shift: float = 0.0,
+    n_modes: int = N_SLOWEST_MODES,
+) -> Stability:
+    """Local exponential stability of the target shape, with eigenvalues and a checked certificate.
+
+    Parameters
+    ----------
+    formation : Formation
+    target : array_like, shape (n, 2)
+        A realization of the constraints (e.g. from :mod:`hetform.shape`).
+    gains : sequence of float or None
+        See :func:`resolve_gains`.
+    tol : float
+        Relative stability margin: stable iff the nontrivial spectral abscissa
+        is below ``-tol * |A_red|_2``.
+    equilibrium_rtol : float
+        Tolerance for the target to count as an equilibrium (see
+        ``EQUILIBRIUM_RTOL``).
+    zero_rtol : float
+        Tolerance on ``|J T|_F / |J|_F`` (see ``ZERO_EIG_RTOL``).
+    certify : bool
+        Compute and re-check a Lyapunov certificate when stable.
+    shift : float
+        Decay-rate shift passed to :func:`lyapunov_certificate`.
+    n_modes : int
+        How many slowest modes to describe.
+
+    Returns
+    -------
+    Stability
+
+    Raises
+    ------
+    ValueError
+        Missing gains or malformed target (not for an unstable formation:
+        that is ``stable=False``).
+
+    Notes
+    -----
+    Linearization of the closed loop (docs/theory.md): stable means every
+    nontrivial eigenvalue of J has negative real part, which (J T = 0, a
+    manifold of equilibria of dimension t through the target) gives local
+    exponential stability of the set of trivially moved copies of the
+    target.  Dense, O(n^3).
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation([("A", "distance", (0, 0)), ("B", "bearing", (1, 0))],
+    ...                    [("A", "B", None, 2.0), ("B", "A", None, 3.0)])
+    >>> s = stability(f, f.sketch())
+    >>> s.certified, [round(z.real, 6) for z in s.eigenvalues]
+    (True, [-2.0, -3.0])
+    """
+    red = reduced_matrix(formation, target, gains)
+    ea = _edge_arrays(formation, gains, target)
+    tgt = _as_positions(formation, target, "target")
+    reasons: list[str] = []
+
+    u = velocity(formation, tgt, gains, tgt)
+    lengths = np.where(ea.is_dist, ea.dstar, ea.zstar)
+    vscale = float(np.max(np.abs(ea.gains) * lengths)) if formation.m else 0.0
+    umax = float(np.abs(u).max()) if u.size else 0.0
+    eq_res = umax / vscale if vscale > 0 else umax
+    if not eq_res <= equilibrium_rtol:
+        reasons.append(
+            f"the target is not an equilibrium of the closed loop (relative velocity "
+            f"{eq_res:.2e} > {equilibrium_rtol:g}): it does not satisfy the constraints"
+        )
+    normJ = float(np.linalg.norm(red.J))
+    if not red.invariance_residual <= zero_rtol * max(normJ, np.finfo(float).tiny):
+        if normJ > 0:
+            reasons.append(
+                "trivial motions are not in the kernel of J "
+                f"(|J T| = {red.invariance_residual:.2e}, |J| = {normJ:.2e}): "
+                "the reduction is invalid"
+            )
+
+    A = red.A
+    k = A.shape[0]
+    if k:
+        w, V = np.linalg.eig(A)
+        order = _sort_eigs(w)
+        w, V = w[order], V[:, order]
+        abscissa = float(w.real.max())
+        scale = float(np.linalg.norm(A, 2))
+    else:
+        w, V = np.zeros(0, complex), np.zeros((0, 0), complex)
+        abscissa, scale = float("-inf"), 0.0
+    threshold = tol * scale
+    spectral_ok = abscissa < -threshold
+    if not spectral_ok:
+        if abscissa <= threshold:
+            reasons.append(
+                f"a nontrivial eigenvalue has real part {abscissa:.3e}, numerically zero "
+                f"(|Re| <= {threshold:.3e}): the formation is not rigid (an uncontrolled "
+                "motion) or only marginally stable"
+            )
+        else:
+            reasons.append(
+                f"an eigenvalue has positive real part (spectral abscissa {abscissa:.4g}): unstable"
+            )
+    stable = spectral_ok and not reasons
+
+    cert = None
+    if stable and certify:
+        cert = lyapunov_certificate(A, shift=shift)
+        if not cert.valid:
+            reasons.extend(f"certificate re-check: {r}" for r in cert.check.reasons)
+    elif stable and not certify:
+        reasons.append("no certificate requested")
+    certified = bool(stable and cert is not None and cert.valid)
+
+    modes = _modes(formation, red.Q, w, V, n_modes) if k else ()
+    tolerances = {
+        "tol": float(tol),
+        "equilibrium_rtol": float(equilibrium_rtol),
+        "zero_rtol": float(zero_rtol),
+        "pd_rtol": PD_RTOL,
+        "lyap_rtol": LYAP_RTOL,
+        "residual_rtol": RESIDUAL_RTOL,
+        "symmetry_rtol": SYMMETRY_RTOL,
+    }
+    return Stability(
+        spectral_abscissa=abscissa,
+        rate=-abscissa,
+        stable=bool(stable),
+        eigenvalues=tuple(complex(z) for z in w),
+        slowest_modes=modes,
+        trivial_dim=red.trivial_dim,
+        zero_eigs_check=red.invariance_residual,
+        certificate=cert,
+        certified=certified,
+        tol=float(tol),
+        threshold=float(threshold),
+        equilibrium_residual=float(eq_res),
+        reasons=tuple(reasons),
+        tolerances=tolerances,
+    )

@@ -1,0 +1,621 @@
+"""Target shape: the configurations that satisfy every constraint (realizations).
+
+A formation built by adding one agent with two constraints at a time has its
+realizations computed exactly and cheaply: each added agent lies on the
+intersection of two curves through already placed agents -- a circle
+(distance constraint, whichever agent controls it) or an open ray (bearing
+constraint) -- so it has 0, 1 or 2 candidate positions.  Every other
+constraint between placed agents is checked, never averaged.  Realizations are
+enumerated depth-first over the candidates, up to ``max_realizations``.  When
+no such construction exists, a multi-start nonlinear least-squares search
+(:func:`scipy.optimize.least_squares`) is used instead, and the result says so:
+it finds realizations but cannot promise to find all of them.
+
+Realizations are counted up to the class's trivial motions: translations,
+plus rotation and reflection for distance-only formations, plus scaling for
+bearing-only ones.  The one nearest to the sketch positions (after the best
+trivial motion) is selected.
+
+Complexity: the construction order is found in O(n + m); each enumerated
+realization costs O(n + m); the least-squares fallback costs
+O(starts * iterations * m * n) with a dense Jacobian.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from itertools import combinations
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from hetform.model import (
+    BEARING,
+    BEARING_ONLY,
+    DISTANCE,
+    DISTANCE_ONLY,
+    Edge,
+    Finding,
+    Formation,
+    finding_at,
+)
+
+#: Relative tolerance on a realized constraint: a distance is met when
+#: ``| |z| - d* | <= CONSTRAINT_TOL * d*``; a bearing when ``|g - g*| <= CONSTRAINT_TOL``.
+CONSTRAINT_TOL = 1e-6
+#: Most realizations enumerated; more are reported as "at least this many".
+MAX_REALIZATIONS = 256
+#: Sketch deviation (max over agents, relative to the shape's diameter) above
+#: which a warning says the drawn positions are far from the realized shape.
+SKETCH_TOL = 0.05
+#: Two realizations are "nearly equally close" to the sketch when the second
+#: nearest is less than this many times as far from it as the nearest.
+AMBIGUITY_RATIO = 2.0
+#: Starts of the least-squares fallback (sketch first when given, then seeded random).
+LSQ_STARTS = 16
+
+
+@dataclass(frozen=True)
+class ShapeResult:
+    """Realizations of a formation's constraints.
+
+    Attributes
+    ----------
+    realizations : tuple of ndarray
+        Each ``(n, 2)``; distinct up to the class's trivial motions.  The
+        selected one is aligned to the sketch (when there is one).
+    count : int
+        ``len(realizations)``; when ``capped`` the true number is larger.
+    capped : bool
+        The enumeration stopped at ``max_realizations``.
+    selected : int or None
+        Index of the realization nearest to the sketch (None when there is none).
+    positions : ndarray or None
+        The selected realization.
+    residual : float
+        Largest constraint error of the selected realization (relative for
+        distances, absolute for unit bearings), or the smallest error the
+        least-squares search reached when no realization exists.
+    method : str
+        ``"construction"`` (exact, exhaustive up to the cap) or
+        ``"least-squares"`` (not exhaustive).
+    order : tuple of int
+        The placement order used by the construction (empty for least squares).
+    sketch_deviation : float or None
+        Largest distance from a sketch position to the selected realization
+        after the best trivial motion, relative to the shape's diameter.
+    deviations : tuple of float
+        The same for every realization, in order.
+    ambiguous : bool
+        More than one realization and no sketch, or two nearly equally close.
+    findings : tuple of Finding
+    """
+
+    realizations: tuple[np.ndarray, ...]
+    count: int
+    capped: bool
+    selected: int | None
+    positions: np.ndarray | None
+    residual: float
+    method: str
+    order: tuple[int, ...] = ()
+    sketch_deviation: float | None = None
+    deviations: tuple[float, ...] = ()
+    ambiguous: bool = False
+    findings: tuple[Finding, ...] = field(default=())
+
+
+# --------------------------------------------------------------------- errors
+def constraint_errors(formation: Formation, p: np.ndarray) -> np.ndarray:
+    """Per-edge constraint error at ``p``: ``| |z| - d* | / d*`` or ``|g - g*|``."""
+    err = np.empty(formation.m)
+    for k, e in enumerate(formation.edges):
+        z = p[e.head] - p[e.tail]
+        r = float(np.hypot(z[0], z[1]))
+        if e.kind == DISTANCE:
+            assert e.distance is not None
+            err[k] = abs(r - e.distance) / e.distance
+        else:
+            assert e.bearing is not None
+            if r == 0.0:
+                err[k] = 2.0
+            else:
+                err[k] = float(np.hypot(z[0] / r - e.bearing[0], z[1] / r - e.bearing[1]))
+    return err
+
+
+def max_error(formation: Formation, p: np.ndarray) -> float:
+    """Largest entry of :func:`constraint_errors` (0 for a formation without edges)."""
+    if formation.m == 0:
+        return 0.0
+    return float(np.max(constraint_errors(formation, p)))
+
+
+# ----------------------------------------------------------------- alignment
+def align(formation_class: str, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The image of ``p`` under the trivial motion that brings it closest to ``q``.
+
+    Least squares over translations; plus rotations and reflections for
+    distance-only formations (orthogonal Procrustes); plus positive scalings
+    for bearing-only ones.
+    """
+    pc = p - p.mean(axis=0)
+    qc = q - q.mean(axis=0)
+    if formation_class == DISTANCE_ONLY:
+        u, _, vt = np.linalg.svd(pc.T @ qc)
+        pc = pc @ (u @ vt)
+    elif formation_class == BEARING_ONLY:
+        den = float(np.sum(pc * pc))
+        s = float(np.sum(pc * qc)) / den if den > 0 else 1.0
+        pc = pc * max(s, 0.0)
+    return pc + q.mean(axis=0)
+
+
+def diameter(p: np.ndarray) -> float:
+    """Largest extent of a configuration (at least 1e-12, to divide by)."""
+    if len(p) < 2:
+        return 1.0
+    return max(float(np.max(np.ptp(p, axis=0))), 1e-12)
+
+
+def deviation(formation_class: str, p: np.ndarray, sketch: np.ndarray) -> float:
+    """Largest per-agent distance of ``sketch`` from ``p`` aligned to it, over the diameter."""
+    a = align(formation_class, p, sketch)
+    return float(np.max(np.hypot(*(a - sketch).T))) / diameter(sketch)
+
+
+# -------------------------------------------------------------- construction
+def _curve(e: Edge, new: int, p: np.ndarray) -> tuple[str, np.ndarray, np.ndarray | float]:
+    """The curve that edge ``e`` restricts agent ``new`` to, given the other end placed.
+
+    Returns ``("circle", centre, radius)`` or ``("ray", origin, direction)``
+    where the ray is open (``t > 0``).
+    """
+    other = e.head if e.tail == new else e.tail
+    c = p[other]
+    if e.kind == DISTANCE:
+        assert e.distance is not None
+        return ("circle", c, float(e.distance))
+    assert e.bearing is not None
+    g = np.asarray(e.bearing, dtype=float)
+    # tail -> head bearing g: p_head - p_tail = t g.  new is the head: p_new = c + t g;
+    # new is the tail: p_new = c - t g.
+    return ("ray", c, g if e.head == new else -g)
+
+
+def _intersect(a: tuple, b: tuple, scale: float) -> list[np.ndarray]:
+    """Points on both curves (circle/circle, circle/ray, ray/ray); [] if none or degenerate."""
+    eps = 1e-12 * scale
+    if a[0] == "ray" and b[0] == "circle":
+        a, b = b, a
+    if a[0] == "circle" and b[0] == "circle":
+        c1, r1 = a[1], a[2]
+        c2, r2 = b[1], b[2]
+        dvec = c2 - c1
+        dd = float(np.hypot(*dvec))
+        if dd <= eps:
+            return []  # concentric: no point or a whole circle
+        x = (dd * dd + r1 * r1 - r2 * r2) / (2 * dd)
+        h2 = r1 * r1 - x * x
+        u = dvec / dd
+        perp = np.array([-u[1], u[0]])
+        if h2 < -(CONSTRAINT_TOL * max(r1, r2)) ** 2 * 4:
+            return []
+        h = float(np.sqrt(max(h2, 0.0)))
+        base = c1 + x * u
+        if h <= eps:
+            return [base]
+        return [base + h * perp, base - h * perp]
+    if a[0] == "circle" and b[0] == "ray":
+        c, r = a[1], a[2]
+        o, g = b[1], b[2]
+        # |o + t g - c|^2 = r^2, |g| = 1:  t^2 + 2 t g.(o-c) + |o-c|^2 - r^2 = 0
+        w = o - c
+        bq = float(g @ w)
+        cq = float(w @ w) - r * r
+        disc = bq * bq - cq
+        if disc < -(CONSTRAINT_TOL * r) ** 2 * 4:
+            return []
+        s = float(np.sqrt(max(disc, 0.0)))
+        ts = {-bq - s, -bq + s} if s > eps else {-bq}
+        return [o + t * g for t in sorted(ts) if t > eps]
+    # ray / ray
+    o1, g1 = a[1], a[2]
+    o2, g2 = b[1], b[2]
+    den = g1[0] * (-g2[1]) - g1[1] * (-g2[0])
+    if abs(den) <= 1e-12:
+        return []  # parallel rays: no point or a whole segment
+    rhs = o2 - o1
+    t1 = (rhs[0] * (-g2[1]) - rhs[1] * (-g2[0])) / den
+    t2 = (g1[0] * rhs[1] - g1[1] * rhs[0]) / den
+    if t1 <= eps or t2 <= eps:
+        return []
+    return [o1 + t1 * g1]
+
+
+def _core(formation: Formation, sketch: np.ndarray | None) -> tuple[int, int, np.ndarray] | None:
+    """A pair of agents whose relative position the constraints fix (up to trivial motions).
+
+    Heterogeneous: a pair joined by a distance and a bearing edge.  Distance-only:
+    any distance edge (direction from the sketch, else the x axis).  Bearing-only:
+    any bearing edge (length from the sketch, else 1).  Prefers the first pair
+    of the spec's merge order.  Returns ``(a, b, z_ab)``.
+    """
+    cls = formation.formation_class
+    by_pair: dict[tuple[int, int], list[Edge]] = {}
+    for e in formation.edges:
+        by_pair.setdefault((min(e.tail, e.head), max(e.tail, e.head)), []).append(e)
+    pairs = list(by_pair)
+    if formation.merge and len(formation.merge[0]) == 2:
+        a0, b0 = formation.merge[0]
+        key = (min(a0, b0), max(a0, b0))
+        if key in by_pair:
+            pairs.remove(key)
+            pairs.insert(0, key)
+    for a, b in pairs:
+        es = by_pair[a, b]
+        dist = [e for e in es if e.kind == DISTANCE]
+        bear = [e for e in es if e.kind == BEARING]
+        g: np.ndarray | None = None
+        length: float | None = None
+        if bear:
+            eb = bear[0]
+            assert eb.bearing is not None
+            g = np.asarray(eb.bearing) * (1.0 if eb.tail == a else -1.0)
+        if dist:
+            assert dist[0].distance is not None
+            length = float(dist[0].distance)
+        if g is not None and length is not None:
+            return a, b, length * g
+        if cls == DISTANCE_ONLY and length is not None:
+            if sketch is not None and np.hypot(*(sketch[b] - sketch[a])) > 0:
+                v = sketch[b] - sketch[a]
+                return a, b, length * v / np.hypot(*v)
+            return a, b, np.array([length, 0.0])
+        if cls == BEARING_ONLY and g is not None:
+            if sketch is not None:
+                length = float(np.hypot(*(sketch[b] - sketch[a]))) or 1.0
+            return a, b, (length or 1.0) * g
+    return None
+
+
+def construction_order(formation: Formation, core: tuple[int, int]) -> list[int] | None:
+    """Agents in an order where each one after the core has >= 2 edges to earlier ones.
+
+    Greedy with a queue, O(n + m).  Returns None when some agent is never
+    reached (the formation is not built by two-constraint additions from ``core``).
+    """
+    n = formation.n
+    nbrs: list[list[int]] = [[] for _ in range(n)]
+    for e in formation.edges:
+        nbrs[e.tail].append(e.head)
+        nbrs[e.head].append(e.tail)
+    placed = [False] * n
+    count = [0] * n
+    order: list[int] = []
+    queue: list[int] = []
+    for v in core:
+        placed[v] = True
+        order.append(v)
+    for v in core:
+        for w in nbrs[v]:
+            if not placed[w]:
+                count[w] += 1
+                if count[w] == 2:
+                    queue.append(w)
+    head = 0
+    while head < len(queue):
+        v = queue[head]
+        head += 1
+        if placed[v]:
+            continue
+        placed[v] = True
+        order.append(v)
+        for w in nbrs[v]:
+            if not placed[w]:
+                count[w] += 1
+                if count[w] == 2:
+                    queue.append(w)
+    return order if len(order) == n else None
+
+
+def _enumerate(
+    formation: Formation,
+    order: list[int],
+    p0: np.ndarray,
+    sketch: np.ndarray | None,
+    cap: int,
+) -> tuple[list[np.ndarray], bool, tuple[int, str] | None]:
+    """Depth-first enumeration of the construction's candidate tree.
+
+    Children are visited nearest-to-sketch first, so the first leaf is the
+    greedy nearest realization.  Returns (realizations, capped, first_failure)
+    where ``first_failure`` names an agent with no candidate on some branch.
+    """
+    n = formation.n
+    pos_in_order = {v: k for k, v in enumerate(order)}
+    # For each agent after the core: the edges to agents placed before it.
+    back: dict[int, list[Edge]] = {v: [] for v in order}
+    for e in formation.edges:
+        a, b = e.tail, e.head
+        later = a if pos_in_order[a] > pos_in_order[b] else b
+        back[later].append(e)
+    scale = diameter(sketch) if sketch is not None else max(
+        [e.distance or 1.0 for e in formation.edges] + [1.0]
+    )
+    tol_abs = CONSTRAINT_TOL
+    out: list[np.ndarray] = []
+    failure: tuple[int, str] | None = None
+    p = p0.copy()
+
+    def candidates(k: int) -> list[np.ndarray]:
+        nonlocal failure
+        v = order[k]
+        es = back[v]
+        curves = [_curve(e, v, p) for e in es]
+        pts: list[np.ndarray] = []
+        for i1, i2 in combinations(range(len(curves)), 2):
+            pts = _intersect(curves[i1], curves[i2], scale)
+            if pts:
+                break
+        good = []
+        for q in pts:
+            p[v] = q
+            ok = True
+            for e in es:
+                z = p[e.head] - p[e.tail]
+                r = float(np.hypot(*z))
+                if r <= 1e-12 * scale:
+                    ok = False
+                    break
+                if e.kind == DISTANCE:
+                    assert e.distance is not None
+                    if abs(r - e.distance) > tol_abs * e.distance * 10:
+                        ok = False
+                        break
+                else:
+                    assert e.bearing is not None
+                    if np.hypot(z[0] / r - e.bearing[0], z[1] / r - e.bearing[1]) > tol_abs * 10:
+                        ok = False
+                        break
+            # agents never coincide
+            if ok:
+                placed = order[:k]
+                d = np.hypot(*(p[placed] - q).T)
+                ok = bool(np.min(d) > 1e-9 * scale)
+            if ok:
+                good.append(q.copy())
+        if not good and failure is None:
+            names = ", ".join(formation.edge_key(e) for e in es)
+            failure = (v, names)
+        if sketch is not None and len(good) > 1:
+            good.sort(key=lambda q: float(np.hypot(*(q - sketch[v]))))
+        return good
+
+    # iterative DFS: stack of (level, candidate list, next index)
+    if n <= 2:
+        return [p.copy()], False, None
+    stack: list[tuple[int, list[np.ndarray], int]] = [(2, candidates(2), 0)]
+    capped = False
+    while stack:
+        k, cands, i = stack.pop()
+        if i >= len(cands):
+            continue
+        stack.append((k, cands, i + 1))
+        p[order[k]] = cands[i]
+        if k + 1 == n:
+            out.append(p.copy())
+            if len(out) >= cap:
+                capped = any(j < len(c) for (_, c, j) in stack)
+                break
+            continue
+        stack.append((k + 1, candidates(k + 1), 0))
+    return out, capped, failure
+
+
+def _dedupe(formation_class: str, reals: list[np.ndarray]) -> list[np.ndarray]:
+    """Drop realizations equal to an earlier one up to the class's trivial motions."""
+    kept: list[np.ndarray] = []
+    for r in reals:
+        if all(deviation(formation_class, k, r) > 1e-7 for k in kept):
+            kept.append(r)
+    return kept
+
+
+# ------------------------------------------------------------- least squares
+def _residuals(formation: Formation, x: np.ndarray) -> np.ndarray:
+    p = x.reshape(-1, 2)
+    res = []
+    for e in formation.edges:
+        z = p[e.head] - p[e.tail]
+        r = float(np.hypot(*z)) + 1e-300
+        if e.kind == DISTANCE:
+            assert e.distance is not None
+            res.append((r - e.distance) / e.distance)
+        else:
+            assert e.bearing is not None
+            res.extend([z[0] / r - e.bearing[0], z[1] / r - e.bearing[1]])
+    return np.asarray(res)
+
+
+def _least_squares(
+    formation: Formation, sketch: np.ndarray | None, starts: int, seed: int
+) -> tuple[list[np.ndarray], float]:
+    """Multi-start least squares; returns the exact solutions found and the best residual."""
+    rng = np.random.default_rng(seed)
+    scale = max([e.distance or 0.0 for e in formation.edges] + [1.0])
+    x0s = []
+    if sketch is not None:
+        x0s.append(sketch.ravel())
+    while len(x0s) < starts:
+        x0s.append(rng.normal(scale=scale, size=2 * formation.n))
+    sols: list[np.ndarray] = []
+    best = np.inf
+    for x0 in x0s:
+        try:
+            r = least_squares(lambda x: _residuals(formation, x), x0, method="trf", xtol=1e-14,
+                              ftol=1e-14, gtol=1e-14, max_nfev=200 * (formation.n + 5))
+        except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
+            continue
+        p = r.x.reshape(-1, 2)
+        err = max_error(formation, p)
+        best = min(best, err)
+        if err <= CONSTRAINT_TOL:
+            sols.append(p)
+    return sols, float(best)
+
+
+# ------------------------------------------------------------------- driver
+def realize(
+    formation: Formation,
+    *,
+    max_realizations: int = MAX_REALIZATIONS,
+    lsq_starts: int = LSQ_STARTS,
+    seed: int = 0,
+) -> ShapeResult:
+    """Compute the realizations of ``formation``'s constraints and select the intended one.
+
+    Parameters
+    ----------
+    formation : Formation
+    max_realizations : int
+        Enumeration cap (default :data:`MAX_REALIZATIONS`).
+    lsq_starts : int
+        Starts of the least-squares fallback.
+    seed : int
+        Seed of the fallback's random starts (same seed, same result).
+
+    Returns
+    -------
+    ShapeResult
+
+    Notes
+    -----
+    The sketch positions only *select*: the explicit constraints are
+    authoritative.  A warning (rule ``shape-sketch``) is given when the sketch
+    is more than :data:`SKETCH_TOL` (relative to the diameter) from the selected
+    realization, and one (``shape-ambiguous``) when the choice is ambiguous.
+    Constraints that no shape satisfies give an error (``shape-inconsistent``)
+    with the smallest residual the least-squares search reached.
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation([("A", "distance"), ("B", "bearing")],
+    ...                    [("A", "B", 2.0), ("B", "A", (1.0, 0.0))])
+    >>> r = realize(f)
+    >>> r.count, r.method, r.positions[0] - r.positions[1]
+    (1, 'construction', array([2., 0.]))
+    """
+    sketch = formation.sketch()
+    cls = formation.formation_class
+    findings: list[Finding] = []
+    n = formation.n
+    if n == 1:
+        p = np.zeros((1, 2)) if sketch is None else sketch.copy()
+        return ShapeResult((p,), 1, False, 0, p, 0.0, "construction", (0,), 0.0, (0.0,))
+
+    reals: list[np.ndarray] = []
+    capped = False
+    method = "construction"
+    order: list[int] | None = None
+    residual = 0.0
+    core = _core(formation, sketch)
+    if core is not None:
+        a, b, zab = core
+        order = construction_order(formation, (a, b))
+    if core is not None and order is not None:
+        p0 = np.zeros((n, 2))
+        p0[a] = sketch[a] if sketch is not None else 0.0
+        p0[b] = p0[a] + zab
+        # the core pair's own extra edges are checked as part of the result
+        reals, capped, failure = _enumerate(formation, order, p0, sketch, max_realizations)
+        reals = [r for r in reals if max_error(formation, r) <= CONSTRAINT_TOL * 10]
+        if not reals:
+            _, best = _least_squares(formation, sketch, lsq_starts, seed)
+            where = ""
+            if failure is not None:
+                where = (f" no position of {formation.agents[failure[0]].id} satisfies "
+                         f"{failure[1]};")
+            findings.append(Finding(
+                "shape-inconsistent", "error",
+                f"no shape satisfies all constraints:{where} the smallest constraint error "
+                f"reached by least squares is {best:.3g} (tolerance {CONSTRAINT_TOL:g}); "
+                "correct the distances/bearings or remove the conflicting edge"))
+            return ShapeResult((), 0, False, None, None, best, method, tuple(order),
+                               findings=tuple(findings))
+    else:
+        method = "least-squares"
+        order = []
+        sols, best = _least_squares(formation, sketch, lsq_starts, seed)
+        reals = sols
+        if not reals:
+            findings.append(Finding(
+                "shape-inconsistent", "error",
+                f"no shape satisfies all constraints: the smallest constraint error reached by "
+                f"least squares from {lsq_starts} starts is {best:.3g} (tolerance "
+                f"{CONSTRAINT_TOL:g}); correct the distances/bearings or remove the "
+                "conflicting edge"))
+            return ShapeResult((), 0, False, None, None, best, method, (),
+                               findings=tuple(findings))
+        findings.append(Finding(
+            "shape-method", "info",
+            "the formation is not built by adding agents with two constraints each, so its "
+            f"shape was found by least squares from {lsq_starts} starts: other realizations may "
+            "exist"))
+    reals = _dedupe(cls, reals)
+    devs: list[float] = []
+    if sketch is not None:
+        devs = [deviation(cls, r, sketch) for r in reals]
+        sel = int(np.argmin(devs))
+        reals = [align(cls, r, sketch) if k == sel else r for k, r in enumerate(reals)]
+    else:
+        sel = 0
+    pos = reals[sel]
+    residual = max_error(formation, pos)
+    ambiguous = False
+    if len(reals) > 1 or capped:
+        if sketch is None:
+            ambiguous = True
+            findings.append(Finding(
+                "shape-ambiguous", "warning",
+                f"the constraints have {len(reals)}{'+' if capped else ''} realizations and the "
+                "spec gives no positions to choose between them; realization 0 was selected. "
+                "Add `position: [x, y]` to the agents to say which shape is meant"))
+        else:
+            others = sorted(d for k, d in enumerate(devs) if k != sel)
+            if others and others[0] < AMBIGUITY_RATIO * devs[sel]:
+                ambiguous = True
+                findings.append(Finding(
+                    "shape-ambiguous", "warning",
+                    f"two realizations are nearly equally close to the sketch (deviations "
+                    f"{devs[sel]:.3g} and {others[0]:.3g} of the diameter, less than "
+                    f"{AMBIGUITY_RATIO:g} times apart); move the positions nearer the shape you mean"))
+    sketch_dev = devs[sel] if devs else None
+    if sketch_dev is not None and sketch_dev > SKETCH_TOL:
+        worst = int(np.argmax(np.hypot(*(pos - sketch).T))) if sketch is not None else 0
+        findings.append(finding_at(
+            "shape-sketch", "warning",
+            f"the sketch positions are {sketch_dev:.3g} of the shape's diameter from the realized "
+            f"shape (tolerance {SKETCH_TOL:g}); the constraints are authoritative. Largest "
+            f"difference at {formation.agents[worst].id}: sketch {tuple(np.round(sketch[worst], 4))}"  # type: ignore[index]
+            f", realized {tuple(np.round(pos[worst], 4))}",
+            formation.agents[worst].loc))
+    if capped:
+        findings.append(Finding(
+            "shape-capped", "info",
+            f"enumeration stopped at {max_realizations} realizations; there are more"))
+    return ShapeResult(
+        realizations=tuple(reals),
+        count=len(reals),
+        capped=capped,
+        selected=sel,
+        positions=pos,
+        residual=residual,
+        method=method,
+        order=tuple(order),
+        sketch_deviation=sketch_dev,
+        deviations=tuple(devs),
+        ambiguous=ambiguous,
+        findings=tuple(findings),
+    )

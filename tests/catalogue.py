@@ -1,0 +1,101 @@
+"""Named formations with answers derived by hand (cf. pyrigi's graphDB).
+
+Each entry builds a :class:`~hetform.model.Formation` with
+:func:`~hetform.model.make_formation`; the expected answers are stated in the
+tests that use them, with the derivation in a comment.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hetform.model import Formation, make_formation
+
+S2 = math.sqrt(2.0) / 2.0
+
+
+def six_agents(with_merge: bool = True) -> Formation:
+    """The paper's Section V formation (constraints and gains as printed)."""
+    agents = [
+        ("R1", "distance", (5.0, 0.0)),
+        ("R2", "bearing", (0.0, 0.0)),
+        ("R3", "bearing", (0.0, -5.0)),
+        ("R4", "distance", (-5.0, 0.0)),
+        ("R5", "bearing", (-4.82, 7.66)),
+        ("R6", "distance", (4.82, 7.66)),
+    ]
+    edges = [
+        ("R1", "R2", 5.0, 3.0),
+        ("R2", "R1", (1.0, 0.0), 3.0),
+        ("R1", "R3", 5.0 * math.sqrt(2.0), 3.0),
+        ("R2", "R3", (0.0, -1.0), 3.0),
+        ("R3", "R4", (-S2, S2), 3.0),
+        ("R4", "R2", 5.0, 3.0),
+        ("R4", "R5", 7.66, 3.8),
+        ("R5", "R6", (1.0, 0.0), 3.8),
+        ("R6", "R1", 7.66, 3.0),
+        ("R6", "R2", 9.05, 3.0),
+    ]
+    merge = [["R1", "R2"], ["R3", "R4"], ["R5", "R6"]] if with_merge else None
+    return make_formation(agents, edges, name="six-agents", merge=merge)
+
+
+def two_agents(d: float = 4.0) -> Formation:
+    return make_formation(
+        [("A", "distance", (0.0, 0.0)), ("B", "bearing", (d, 0.0))],
+        [("A", "B", d, 1.0), ("B", "A", (-1.0, 0.0), 1.0)],
+        name="two-agents",
+    )
+
+
+def fig2b(extra_edge: bool = False) -> Formation:
+    """Rigid, minimally so, R3 with out-degree 3 (paper Fig. 2b); optionally one redundant edge."""
+    agents = [
+        ("R1", "distance", (0.0, 0.0)),
+        ("R2", "bearing", (4.0, 0.0)),
+        ("R3", "distance", (2.0, 3.0)),
+        ("R4", "distance", (5.0, 3.5)),
+    ]
+    edges = [("R1", "R2"), ("R2", "R1"), ("R3", "R1"), ("R3", "R2"), ("R3", "R4"), ("R4", "R2")]
+    if extra_edge:
+        edges.append(("R2", "R3"))
+    return make_formation(agents, edges, name="fig2b")
+
+
+def k4_distance_redundant() -> Formation:
+    """K4, distance-only, D -> A, B, C and a directed triangle: one redundant edge, persistent."""
+    agents = [
+        ("A", "distance", (0.0, 0.0)),
+        ("B", "distance", (4.0, 0.0)),
+        ("C", "distance", (1.5, 3.0)),
+        ("D", "distance", (2.0, 1.2)),
+    ]
+    edges = [("A", "B"), ("B", "C"), ("C", "A"), ("D", "A"), ("D", "B"), ("D", "C")]
+    return make_formation(agents, edges, name="k4")
+
+
+def laman_distance() -> Formation:
+    agents = [
+        ("L", "distance", (0.0, 0.0)),
+        ("F", "distance", (3.0, 0.0)),
+        ("P", "distance", (1.0, 2.5)),
+        ("Q", "distance", (3.5, 2.0)),
+    ]
+    edges = [("F", "L"), ("P", "L"), ("P", "F"), ("Q", "F"), ("Q", "P")]
+    return make_formation(agents, edges, name="laman")
+
+
+def no_mixed_pair() -> Formation:
+    """Distance triangle A, B, C plus bearing agent D measuring all three.
+
+    Rigid (rank 3 + 3 = 6 = 2*4-2) but no pair carries both kinds of edge, so
+    the constructive realization does not apply and least squares is used.
+    """
+    agents = [
+        ("A", "distance", (0.0, 0.0)),
+        ("B", "distance", (4.0, 0.0)),
+        ("C", "distance", (1.0, 3.0)),
+        ("D", "bearing", (2.0, -2.0)),
+    ]
+    edges = [("A", "B"), ("B", "C"), ("C", "A"), ("D", "A"), ("D", "B"), ("D", "C")]
+    return make_formation(agents, edges, name="no-mixed-pair")

@@ -1,0 +1,131 @@
+"""Persistence, DOF, leader structure and merge order (known answers)."""
+
+from __future__ import annotations
+
+import pytest
+
+from hetform.model import make_formation
+from hetform.structure import leader_structure, merge_order, persistence
+from tests.catalogue import fig2b, k4_distance_redundant, laman_distance, six_agents
+
+
+def _ids(f, idx):
+    return [f.ids[i] for i in idx]
+
+
+def test_six_agents_is_persistent_with_two_coleaders():
+    # out-degrees by hand: R1 2, R2 2, R3 1, R4 2, R5 1, R6 2 -> DOF 1 at R3 and R5.
+    f = six_agents()
+    p = persistence(f)
+    assert p.constraint_consistent and p.persistent
+    assert p.out_degree == (2, 2, 1, 2, 1, 2)
+    assert p.dof == (0, 0, 1, 0, 1, 0) and p.total_dof == 2
+    assert p.structure == "two-coleaders" and _ids(f, p.leaders) == ["R3", "R5"]
+
+
+def test_fig2b_is_rigid_but_not_persistent():
+    f = fig2b()
+    p = persistence(f)
+    assert p.constraint_consistent is False and p.persistent is False
+    assert _ids(f, p.breaking) == ["R3"]
+    assert "R3" in p.reason and "out-degree" in p.reason
+
+
+def test_hendrickx_criterion_with_redundant_edge_not_persistent():
+    # With the extra edge R2->R3 the graph is rigid with one redundant edge.
+    # Keeping R3->R1, R3->R2 and dropping R3->R4 leaves R4 on one edge: not rigid.
+    p = persistence(fig2b(extra_edge=True))
+    assert p.constraint_consistent is False and p.persistent is False
+    assert p.selections_checked >= 1
+
+
+def test_hendrickx_criterion_with_redundant_edge_persistent():
+    # K4: whichever two of D's three out-edges are kept, D stays attached by two
+    # edges to a rigid triangle: every selection is rigid, so persistent.
+    p = persistence(k4_distance_redundant())
+    assert p.constraint_consistent is True and p.persistent is True
+    assert p.selections_checked == 3
+
+
+@pytest.mark.parametrize(
+    ("cls", "dof", "expected"),
+    [
+        ("heterogeneous", (2, 0, 0), "one-leader"),
+        ("heterogeneous", (1, 0, 1), "two-coleaders"),
+        ("heterogeneous", (1, 1, 1), "none"),
+        ("distance-only", (2, 1, 0, 0), "leader-first-follower"),
+        ("bearing-only", (1, 1, 1, 0), "three-coleaders"),
+        ("distance-only", (2, 0, 0, 0), "none"),
+    ],
+)
+def test_leader_structure(cls, dof, expected):
+    structure, why = leader_structure(cls, dof)
+    assert structure == expected
+    assert (why == "") == (expected != "none")
+
+
+def test_leader_structure_explains_missing_constraints():
+    _, why = leader_structure("heterogeneous", (2, 1, 0))
+    assert "3 DOF" in why and "exactly 2" in why
+
+
+def test_laman_leader_first_follower():
+    f = laman_distance()
+    p = persistence(f)
+    assert p.structure == "leader-first-follower" and _ids(f, p.leaders) == ["L", "F"]
+
+
+def test_six_agent_given_merge_is_classified_as_the_paper_does():
+    # Section V: R3 joins the co-leaders R1, R2 receiving both edges; R4 via the
+    # leader R3 (Prop. 2); R6 unilaterally (Prop. 3); R5 via the co-leader R4 (Prop. 1).
+    f = six_agents()
+    m = merge_order(f)
+    assert not m.derived and m.valid
+    got = [(_ids(f, s.agents), s.case, _ids(f, s.via), s.group) for s in m.steps]
+    assert got == [
+        (["R1", "R2"], "core", [], 1),
+        (["R3"], "receive-only", ["R1", "R2"], 2),
+        (["R4"], "interconnection-leader", ["R3"], 2),
+        (["R6"], "unilateral", [], 3),
+        (["R5"], "interconnection-coleader", ["R4"], 3),
+    ]
+    assert all(s.rigid for s in m.steps)
+    assert [s.rank for s in m.steps] == [2, 4, 6, 8, 10]
+
+
+def test_six_agent_derived_merge_agrees_with_the_paper():
+    f = six_agents(with_merge=False)
+    m = merge_order(f)
+    assert m.derived and m.valid
+    assert [_ids(f, s.agents) for s in m.steps] == [["R1", "R2"], ["R3"], ["R4"], ["R6"], ["R5"]]
+
+
+def test_given_merge_with_non_rigid_intermediate_is_an_error():
+    f = six_agents()
+    bad = make_formation(
+        [(a.id, a.sensing, a.position) for a in f.agents],
+        [(f.ids[e.tail], f.ids[e.head]) for e in f.edges],
+        merge=[["R1", "R2"], ["R5"], ["R3", "R4", "R6"]],
+    )
+    m = merge_order(bad)
+    assert not m.valid
+    msgs = [x.message for x in m.findings if x.rule == "merge-not-rigid"]
+    assert len(msgs) == 2  # one per merge item: [R5], then [R3, R4, R6] until R6 joins
+    assert "adding R5" in msgs[0] and "not rigid" in msgs[0]
+
+
+def test_merge_derivation_uses_redundant_removal():
+    f = k4_distance_redundant()
+    m = merge_order(f)
+    assert m.valid and [_ids(f, s.agents) for s in m.steps][-1] == ["D"]
+    assert m.steps[-1].case == "unilateral" and len(m.steps[-1].edges) == 3
+
+
+def test_no_merge_order_for_non_rigid():
+    f = make_formation(
+        [("A", "distance", (0, 0)), ("B", "bearing", (4, 0)), ("C", "distance", (2, 3)),
+         ("D", "distance", (5, 4))],
+        [("A", "B"), ("B", "A"), ("C", "A"), ("C", "B"), ("D", "C")],
+    )
+    m = merge_order(f)
+    assert not m.valid and any(x.rule == "merge-none" for x in m.findings)
