@@ -19,10 +19,10 @@ Complexity: linear in the length of the text.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
-from dataclasses import dataclass, field
 
 import yaml
 from yaml import events as ev
@@ -38,36 +38,63 @@ except AttributeError:  # pragma: no cover - depends on how PyYAML was built
 MAX_DEPTH = 64
 
 #: Characters YAML forbids in a stream (PyYAML's ``Reader.NON_PRINTABLE``).
-_NON_PRINTABLE = re.compile("[^\x09\x0a\x0d\x20-\x7e\x85\xa0-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+_NON_PRINTABLE = re.compile(
+    "[^\x09\x0a\x0d\x20-\x7e\x85\xa0-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]"
+)
 
 
 # --------------------------------------------------------------------- nodes
-@dataclass(eq=False)
 class Node:
-    loc: Loc
+    """A YAML node at 1-based ``line`` and ``column``."""
+
+    __slots__ = ("line", "column")
+
+    def __init__(self, line: int, column: int) -> None:
+        self.line = line
+        self.column = column
+
+    @property
+    def loc(self) -> Loc:
+        return Loc(self.line, self.column)
 
 
-@dataclass(eq=False)
 class Scalar(Node):
-    value: str
-    plain: bool  # unquoted and not a block scalar: the only kind YAML resolves implicitly
+    """A scalar's text; ``plain`` when unquoted (the only kind YAML resolves implicitly)."""
+
+    __slots__ = ("value", "plain")
+
+    def __init__(self, line: int, column: int, value: str, plain: bool) -> None:
+        super().__init__(line, column)
+        self.value = value
+        self.plain = plain
 
 
-@dataclass(eq=False)
 class Seq(Node):
-    items: list[Node] = field(default_factory=list)
+    __slots__ = ("items",)
+
+    def __init__(self, line: int, column: int) -> None:
+        super().__init__(line, column)
+        self.items: list[Node] = []
 
 
-@dataclass(eq=False)
 class Map(Node):
-    #: ``(key, key node, value node)``; ``key`` is None when the key was rejected
-    #: (already reported), and only the first of duplicate keys has a key.
-    entries: list[tuple[str | None, Node, Node]] = field(default_factory=list)
+    """``entries`` are ``(key, key node, value node)``.
+
+    ``key`` is None when the key was rejected (already reported); of duplicate
+    keys only the first keeps its key.
+    """
+
+    __slots__ = ("entries",)
+
+    def __init__(self, line: int, column: int) -> None:
+        super().__init__(line, column)
+        self.entries: list[tuple[str | None, Node, Node]] = []
 
 
-@dataclass(eq=False)
 class Void(Node):
     """A node already reported (alias, tagged node): checkers skip it silently."""
+
+    __slots__ = ()
 
 
 def loc_of(mark: yaml.Mark) -> Loc:
@@ -139,8 +166,7 @@ def check_printable(text: str) -> Finding | None:
         what = f"the lone surrogate U+{ord(ch):04X}"
     return _finding(
         "spec-encoding",
-        f"the text contains {what}, which YAML does not allow; remove it "
-        "(a spec is UTF-8 text)",
+        f"the text contains {what}, which YAML does not allow; remove it (a spec is UTF-8 text)",
         _loc_at(text, m.start()),
     )
 
@@ -177,10 +203,13 @@ def compose(text: str, findings: list[Finding]) -> Node | None:
 
 
 def _compose(parser: yaml.SafeLoader, findings: list[Finding]) -> Node | None:
-    # Each open collection on the stack: [node, pending key node or None, start event].
+    # Each open collection on the stack: [node, pending key node or None, void?].
     stack: list[list] = []
     root: Node | None = None
     documents = 0
+    scalar_event, alias_event = ev.ScalarEvent, ev.AliasEvent
+    map_start, seq_start = ev.MappingStartEvent, ev.SequenceStartEvent
+    map_end, seq_end = ev.MappingEndEvent, ev.SequenceEndEvent
 
     def attach(node: Node) -> None:
         nonlocal root
@@ -189,7 +218,7 @@ def _compose(parser: yaml.SafeLoader, findings: list[Finding]) -> Node | None:
             return
         top = stack[-1]
         parent = top[0]
-        if isinstance(parent, Seq):
+        if type(parent) is Seq:
             parent.items.append(node)
         elif top[1] is None:
             top[1] = node
@@ -197,8 +226,9 @@ def _compose(parser: yaml.SafeLoader, findings: list[Finding]) -> Node | None:
             parent.entries.append((None, top[1], node))
             top[1] = None
 
-    def properties(event: ev.NodeEvent, loc: Loc) -> bool:
+    def properties(event: ev.NodeEvent, mark: yaml.Mark) -> bool:
         """Report anchor and tag of ``event``; True when the node must become Void."""
+        loc = loc_of(mark)
         if event.anchor is not None:
             findings.append(
                 _finding(
@@ -208,7 +238,7 @@ def _compose(parser: yaml.SafeLoader, findings: list[Finding]) -> Node | None:
                     loc,
                 )
             )
-        tag = getattr(event, "tag", None)
+        tag = event.tag
         if tag is not None:
             findings.append(
                 _finding(
@@ -224,35 +254,34 @@ def _compose(parser: yaml.SafeLoader, findings: list[Finding]) -> Node | None:
     while True:
         event = parser.get_event()
         kind = type(event)
-        if kind is ev.ScalarEvent:
-            loc = loc_of(event.start_mark)
-            void = properties(event, loc)
-            attach(
-                Void(loc)
-                if void
-                else Scalar(loc, event.value, event.style in (None, "") and event.implicit[0])
-            )
-        elif kind is ev.MappingStartEvent or kind is ev.SequenceStartEvent:
-            loc = loc_of(event.start_mark)
+        if kind is scalar_event:
+            mark = event.start_mark
+            if (event.anchor is not None or event.tag is not None) and properties(event, mark):
+                attach(Void(mark.line + 1, mark.column + 1))
+            else:
+                plain = not event.style and event.implicit[0]
+                attach(Scalar(mark.line + 1, mark.column + 1, event.value, plain))
+        elif kind is map_start or kind is seq_start:
+            mark = event.start_mark
             if len(stack) >= MAX_DEPTH:
                 findings.append(
                     _finding(
                         "yaml-depth",
                         f"the YAML nests deeper than {MAX_DEPTH} levels; a spec needs at most 4: "
                         "check the brackets and indentation",
-                        loc,
+                        loc_of(mark),
                     )
                 )
                 return None
-            void = properties(event, loc)
-            node: Node = Map(loc) if kind is ev.MappingStartEvent else Seq(loc)
+            void = (event.anchor is not None or event.tag is not None) and properties(event, mark)
+            node: Node = (Map if kind is map_start else Seq)(mark.line + 1, mark.column + 1)
             stack.append([node, None, void])
-        elif kind is ev.MappingEndEvent or kind is ev.SequenceEndEvent:
+        elif kind is map_end or kind is seq_end:
             node, _, void = stack.pop()
-            if isinstance(node, Map):
+            if type(node) is Map:
                 _resolve_keys(node, findings)
-            attach(Void(node.loc) if void else node)
-        elif kind is ev.AliasEvent:
+            attach(Void(node.line, node.column) if void else node)
+        elif kind is alias_event:
             loc = loc_of(event.start_mark)
             findings.append(
                 _finding(
@@ -262,7 +291,7 @@ def _compose(parser: yaml.SafeLoader, findings: list[Finding]) -> Node | None:
                     loc,
                 )
             )
-            attach(Void(loc))
+            attach(Void(loc.line, loc.column))
         elif kind is ev.DocumentStartEvent:
             documents += 1
             if documents > 1:
@@ -286,8 +315,12 @@ def _syntax_finding(exc: yaml.MarkedYAMLError, text: str) -> Finding:
     mark = exc.problem_mark or exc.context_mark
     problem = (exc.problem or exc.context or "invalid YAML").strip()
     msg = f"YAML syntax error: {problem}"
-    if exc.context and exc.context_mark is not None and exc.context_mark is not mark:
-        msg += f" ({exc.context} at line {exc.context_mark.line + 1}, column {exc.context_mark.column + 1})"
+    cm = exc.context_mark
+    elsewhere = (
+        cm is not None and mark is not None and (cm.line, cm.column) != (mark.line, mark.column)
+    )
+    if exc.context and elsewhere:
+        msg += f" ({exc.context} that starts at line {cm.line + 1}, column {cm.column + 1})"
     hint = "fix the YAML syntax here"
     if mark is not None:
         lines = text.splitlines()
@@ -310,9 +343,7 @@ def _syntax_finding(exc: yaml.MarkedYAMLError, text: str) -> Finding:
 _Y11_BOOL = re.compile(r"(?i:y|n|yes|no|true|false|on|off)\Z")
 _TRUE = frozenset({"y", "yes", "true", "on"})
 _NULL = re.compile(r"(?i:~|null)?\Z")
-_Y11_INT = re.compile(
-    r"[-+]?(?:0b[01_]+|0[0-7_]+|0|[1-9][0-9_]*|0x[0-9a-fA-F_]+)\Z"
-)
+_Y11_INT = re.compile(r"[-+]?(?:0b[01_]+|0[0-7_]+|0|[1-9][0-9_]*|0x[0-9a-fA-F_]+)\Z")
 _Y11_FLOAT = re.compile(r"[-+]?(?:[0-9][0-9_]*)?\.[0-9._]*(?:[eE][-+][0-9]+)?\Z")
 _SEXAGESIMAL = re.compile(r"[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?\Z")
 _SPECIAL_FLOAT = re.compile(r"(?i:[-+]?\.inf|\.nan)\Z")
@@ -324,14 +355,26 @@ _TIMESTAMP = re.compile(
 _Y12_INT = re.compile(r"[-+]?[0-9]+\Z|0o[0-7]+\Z|0x[0-9a-fA-F]+\Z")
 _Y12_FLOAT = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?\Z")
 
+#: Longest number text converted exactly (floats overflow beyond 309 digits anyway).
+_MAX_DIGITS = 320
+
 #: Numbers both YAML versions read with the same value.
 _INT = re.compile(r"[-+]?(?:0|[1-9][0-9]*)\Z")
 _FLOAT = re.compile(r"[-+]?(?:0|[1-9][0-9]*)\.[0-9]+(?:[eE][-+][0-9]+)?\Z")
 
 
+def _clip(text: str, limit: int = 40) -> str:
+    """``text`` shortened for a message."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def quoted(value: str) -> str:
     """``value`` as a double-quoted YAML scalar."""
     return json.dumps(value, ensure_ascii=False)
+
+
+#: First characters of every plain scalar that some YAML version reads as a non-string.
+_SUSPECT_START = frozenset("0123456789+-.~<=yYnNtTfFoO")
 
 
 def implicit_reading(value: str) -> str | None:
@@ -340,6 +383,13 @@ def implicit_reading(value: str) -> str | None:
     Returns a phrase such as ``"the boolean false by YAML 1.1 tools"``, or None
     when both versions read it as the string ``value``.
     """
+    if value and value[0] not in _SUSPECT_START:
+        return None
+    return _implicit_reading(value)
+
+
+@functools.lru_cache(maxsize=4096)
+def _implicit_reading(value: str) -> str | None:
     if _NULL.match(value):
         return "null (no value) by YAML tools"
     if _Y11_BOOL.match(value):
@@ -374,8 +424,8 @@ def describe(node: Node) -> str:
         if node.plain and node.value == "":
             return "nothing (an empty value)"
         if node.plain and implicit_reading(node.value) is not None:
-            return f"`{node.value}`"
-        return f"the string {quoted(node.value)}"
+            return f"`{_clip(node.value)}`"
+        return f"the string {quoted(_clip(node.value))}"
     return "a value"
 
 
@@ -392,14 +442,13 @@ def as_string(node: Node, what: str) -> tuple[str | None, Finding | None]:
         )
     if node.plain:
         if node.value == "":
-            return None, _finding(
-                "spec-type", f"{what} is empty; write a string there", node.loc
-            )
+            return None, _finding("spec-type", f"{what} is empty; write a string there", node.loc)
         reading = implicit_reading(node.value)
         if reading is not None:
             return None, _finding(
                 "yaml-ambiguous",
-                f"{what} `{node.value}` is read as {reading}; quote it: {quoted(node.value)}",
+                f"{what}: `{_clip(node.value)}` is read as {reading}; "
+                f"quote it: {quoted(_clip(node.value))}",
                 node.loc,
             )
     return node.value, None
@@ -416,46 +465,46 @@ def _exponent_form(text: str) -> str:
 
 def _int_problem(text: str) -> str | None:
     """Why the plain scalar ``text`` is not accepted as a number, or None if it is one."""
+    if len(text) > _MAX_DIGITS:
+        return None  # too long to convert; the generic message applies
     sign = text[:1] if text[:1] in "+-" else ""
     body = text[len(sign) :]
     low = body.lower()
     if re.fullmatch(r"0x[0-9a-f_]+", low):
         digits = low[2:].replace("_", "")
         if digits:
-            return (
-                f"`{text}` is a hexadecimal number; write it in decimal: "
-                f"{sign}{int(digits, 16)}"
-            )
+            decimal = f"{sign}{int(digits, 16)}"
+            return f"`{_clip(text)}` is a hexadecimal number; write it in decimal: {decimal}"
     if re.fullmatch(r"0o[0-7]+", low):
         return (
-            f"YAML 1.2 reads `{text}` as an octal number and YAML 1.1 as a string; "
+            f"YAML 1.2 reads `{_clip(text)}` as an octal number and YAML 1.1 as a string; "
             f"write it in decimal: {sign}{int(low[2:], 8)}"
         )
     if re.fullmatch(r"0b[01_]+", low) and low[2:].replace("_", ""):
         return (
-            f"YAML 1.1 reads `{text}` as a binary number and YAML 1.2 as a string; "
+            f"YAML 1.1 reads `{_clip(text)}` as a binary number and YAML 1.2 as a string; "
             f"write it in decimal: {sign}{int(low[2:].replace('_', ''), 2)}"
         )
     if _SEXAGESIMAL.match(text):
         return (
-            f"YAML 1.1 reads `{text}` as a sexagesimal (base 60) number and YAML 1.2 as a "
+            f"YAML 1.1 reads `{_clip(text)}` as a sexagesimal (base 60) number and YAML 1.2 as a "
             "string; write the number in decimal"
         )
     if "_" in body and re.fullmatch(r"[0-9_.]+", body) and any(c.isdigit() for c in body):
         plain = body.replace("_", "")
         return (
-            f"YAML 1.1 reads `{text}` as {sign}{plain} and YAML 1.2 as a string; "
+            f"YAML 1.1 reads `{_clip(text)}` as {sign}{plain} and YAML 1.2 as a string; "
             f"write {sign}{plain} without underscores"
         )
     if re.fullmatch(r"0[0-9]+", body):
         stripped = body.lstrip("0") or "0"
         if re.fullmatch(r"[0-7]+", body):
             return (
-                f"YAML 1.1 reads `{text}` as the octal number {sign}{int(body, 8)} and "
+                f"YAML 1.1 reads `{_clip(text)}` as the octal number {sign}{int(body, 8)} and "
                 f"YAML 1.2 as {sign}{stripped}; write {sign}{stripped} without the leading zero"
             )
         return (
-            f"YAML 1.1 reads `{text}` as a string and YAML 1.2 as {sign}{stripped}; "
+            f"YAML 1.1 reads `{_clip(text)}` as a string and YAML 1.2 as {sign}{stripped}; "
             f"write {sign}{stripped} without the leading zero"
         )
     m = re.fullmatch(r"([0-9]*)\.([0-9]*)", body)
@@ -463,23 +512,25 @@ def _int_problem(text: str) -> str | None:
         whole = m.group(1).lstrip("0") or "0"
         frac = m.group(2) or "0"
         return (
-            f"`{text}` is not in the portable number form; write {sign}{whole}.{frac} "
+            f"`{_clip(text)}` is not in the portable number form; write {sign}{whole}.{frac} "
             "(digits on both sides of the dot, no leading zeros)"
         )
     m = re.fullmatch(r"([0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE]([-+]?[0-9]+)", body)
     if m:
         value = float(text)
         if not math.isfinite(value):
-            return f"`{text}` is too large; write a finite number"
+            return f"`{_clip(text)}` is too large; write a finite number"
         fixed = _exponent_form(text)
         if not _FLOAT.match(fixed):
             fixed = repr(value)
         options = fixed if "e" in repr(value) or repr(value) == fixed else f"{value!r} or {fixed}"
-        return f"YAML 1.1 reads `{text}` as a string; write {options}"
+        return f"YAML 1.1 reads `{_clip(text)}` as a string; write {options}"
     return None
 
 
-def as_number(node: Node, what: str, *, integer: bool = False) -> tuple[float | int | None, Finding | None]:
+def as_number(
+    node: Node, what: str, *, integer: bool = False
+) -> tuple[float | int | None, Finding | None]:
     """The finite number in ``node``, or None and a finding (None for a Void node).
 
     Accepts only plain scalars that YAML 1.1 and 1.2 read as the same number:
@@ -491,45 +542,52 @@ def as_number(node: Node, what: str, *, integer: bool = False) -> tuple[float | 
         return None, None
     kind = "an integer" if integer else "a number"
     if not isinstance(node, Scalar):
-        return None, _finding(
-            "spec-type", f"{what} must be {kind}, got {describe(node)}", node.loc
-        )
+        return None, _finding("spec-type", f"{what} must be {kind}, got {describe(node)}", node.loc)
     text = node.value
     if not node.plain:
         stripped = text.strip()
         if _INT.match(stripped) or (not integer and _FLOAT.match(stripped)):
             return None, _finding(
                 "spec-type",
-                f"{what} is the quoted string {quoted(text)}; remove the quotes: {stripped}",
+                f"{what} is the quoted string {quoted(_clip(text))}; remove the quotes: {stripped}",
                 node.loc,
             )
         return None, _finding(
-            "spec-type", f"{what} must be {kind}, got the string {quoted(text)}", node.loc
+            "spec-type", f"{what} must be {kind}, got the string {quoted(_clip(text))}", node.loc
         )
     if _INT.match(text):
+        if len(text) > _MAX_DIGITS:
+            return None, _finding(
+                "spec-value",
+                f"{what}: `{_clip(text)}` is too large; write a finite number",
+                node.loc,
+            )
         value: float | int = int(text)
         if not integer and not _finite(value):
             return None, _finding(
-                "spec-value", f"{what} `{text}` is too large; write a finite number", node.loc
+                "spec-value",
+                f"{what}: `{_clip(text)}` is too large; write a finite number",
+                node.loc,
             )
         return value, None
     if _FLOAT.match(text):
         if integer:
             fix = text.split(".")[0] if float(text).is_integer() else "an integer"
-            return None, _finding(
-                "spec-type", f"{what} must be {kind}; write {fix}", node.loc
-            )
+            return None, _finding("spec-type", f"{what} must be {kind}; write {fix}", node.loc)
         value = float(text)
         if not math.isfinite(value):
             return None, _finding(
-                "spec-value", f"{what} `{text}` is too large; write a finite number", node.loc
+                "spec-value",
+                f"{what}: `{_clip(text)}` is too large; write a finite number",
+                node.loc,
             )
         return value, None
     if text == "":
         return None, _finding("spec-type", f"{what} is empty; write {kind}", node.loc)
     if _SPECIAL_FLOAT.match(text):
         return None, _finding(
-            "spec-value", f"{what} `{text}` is not a finite number; write a finite number",
+            "spec-value",
+            f"{what}: `{_clip(text)}` is not a finite number; write a finite number",
             node.loc,
         )
     problem = _int_problem(text)
@@ -538,12 +596,12 @@ def as_number(node: Node, what: str, *, integer: bool = False) -> tuple[float | 
     reading = implicit_reading(text)
     if reading is not None:
         return None, _finding(
-            "spec-type", f"{what} must be {kind}; `{text}` is read as {reading}", node.loc
+            "spec-type", f"{what} must be {kind}; `{_clip(text)}` is read as {reading}", node.loc
         )
-    return None, _finding("spec-type", f"{what} must be {kind}, got `{text}`", node.loc)
+    return None, _finding("spec-type", f"{what} must be {kind}, got `{_clip(text)}`", node.loc)
 
 
-def _finite(value: int) -> bool:
+def _finite(value: float) -> bool:
     try:
         return math.isfinite(float(value))
     except OverflowError:
@@ -564,8 +622,8 @@ def _resolve_keys(node: Map, findings: list[Finding]) -> None:
                 findings.append(
                     _finding(
                         "yaml-duplicate-key",
-                        f"duplicate key {quoted(key)} (first at line {where.line}); YAML keeps only "
-                        "one of them: remove or rename this one",
+                        f"duplicate key {quoted(key)} (first at line {where.line}); YAML keeps "
+                        "only one of them: remove or rename this one",
                         knode.loc,
                     )
                 )
@@ -578,7 +636,7 @@ def _resolve_keys(node: Map, findings: list[Finding]) -> None:
 
 def _key_string(node: Node) -> tuple[str | None, Finding | None]:
     if isinstance(node, Scalar) and node.plain and _NULL.match(node.value):
-        shown = "empty" if node.value == "" else f"`{node.value}`, which YAML reads as null"
+        shown = "empty" if node.value == "" else f"`{_clip(node.value)}`, which YAML reads as null"
         return None, _finding(
             "yaml-ambiguous",
             f"a key is {shown}; keys must be strings: write a name, quoted if needed",
@@ -590,4 +648,13 @@ def _key_string(node: Node) -> tuple[str | None, Finding | None]:
             f"a key must be a string, got {describe(node)}; write a plain name",
             node.loc,
         )
-    return as_string(node, "the key")
+    if isinstance(node, Scalar) and node.plain:
+        reading = implicit_reading(node.value)
+        if reading is not None:
+            return None, _finding(
+                "yaml-ambiguous",
+                f"the key `{_clip(node.value)}` is read as {reading}; "
+                f"quote it: {quoted(_clip(node.value))}",
+                node.loc,
+            )
+    return as_string(node, "a key")

@@ -16,7 +16,7 @@ import numpy as np
 from hetform.model import Finding, Formation
 from hetform.pebble import GenericRigidity, generic_rigidity
 from hetform.rigidity import InfinitesimalRigidity, infinitesimal_rigidity
-from hetform.shape import ShapeResult, realize
+from hetform.shape import LSQ_STARTS, ShapeResult, realize
 from hetform.spec import load_spec, load_spec_text
 from hetform.structure import MergeResult, Persistence, merge_order, persistence
 
@@ -58,7 +58,12 @@ class FileReport:
 
 
 def _sorted_findings(findings: list[Finding]) -> tuple[Finding, ...]:
-    return tuple(sorted(findings, key=lambda f: (f.line or 0, f.column or 0, f.rule)))
+    order = {"error": 0, "warning": 1, "info": 2}
+    return tuple(
+        sorted(
+            findings, key=lambda f: (f.line or 0, f.column or 0, order.get(f.severity, 3), f.rule)
+        )
+    )
 
 
 def check_formation(formation: Formation, *, rank_tol: float = RANK_TOL,
@@ -79,9 +84,11 @@ def check_formation(formation: Formation, *, rank_tol: float = RANK_TOL,
         ``status`` is ``failed`` when any finding has severity ``error``.
     """
     findings: list[Finding] = []
-    shape = realize(formation)
-    findings.extend(shape.findings)
     gen = generic_rigidity(formation)
+    # A formation that is not rigid has a continuum of realizations: one least-squares
+    # start (from the sketch) gives the one the designer drew; more would say nothing.
+    shape = realize(formation, lsq_starts=LSQ_STARTS if gen.rigid else 1)
+    findings.extend(f for f in shape.findings if gen.rigid or f.rule != "shape-method")
     inf = None
     if shape.positions is not None:
         inf = infinitesimal_rigidity(formation, shape.positions, rank_tol=rank_tol)
@@ -150,8 +157,8 @@ def _rigidity_findings(formation: Formation, gen: GenericRigidity,
                f"{inf.rank} of {inf.required_rank} at the realized positions (relative "
                f"singular-value tolerance {inf.rank_tol:g})")
         if inf.degenerate_agents:
-            msg += ". " + "; ".join(d.description for d in inf.degenerate_agents)
-        if inf.motions:
+            msg += ". " + "; ".join(d.message for d in inf.degenerate_agents)
+        elif inf.motions:
             msg += ". Motions: " + "; ".join(m.description for m in inf.motions[:3])
         out.append(Finding("rigidity-degenerate", "error",
                            msg + "; move the agents off that special position"))
@@ -240,6 +247,7 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
     pos = shp.positions
     d["realization"] = {
         "count": int(shp.count),
+        "continuum": not gen.rigid,
         "capped": bool(shp.capped),
         "selected": shp.selected,
         "method": shp.method,

@@ -88,7 +88,7 @@ def check(
     if fmt is Format.json:
         sys.stdout.write(render_json(reports))
     else:
-        render_text(reports, Console(highlight=False), details=not brief)
+        render_text(reports, Console(highlight=False, soft_wrap=True), details=not brief)
     bad = any(r.status != STATUS_CERTIFIED for r in reports)
     raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
 
@@ -96,7 +96,7 @@ def check(
 def main() -> None:
     """Console-script entry point: never lets a traceback reach the user."""
     try:
-        app(standalone_mode=False)
+        rc = app(standalone_mode=False)
     except typer.Exit as exc:  # normal termination with a code
         sys.exit(exc.exit_code)
     except SystemExit:
@@ -114,4 +114,4 @@ def main() -> None:
             sys.exit(EXIT_USAGE)
         _err(f"internal error: {type(exc).__name__}: {exc} (please report this)")
         sys.exit(EXIT_INTERNAL)
-    sys.exit(EXIT_OK)
+    sys.exit(rc if isinstance(rc, int) else EXIT_OK)

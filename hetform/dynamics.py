@@ -198,9 +198,11 @@ class Certificate:
     max_eig_lyap : float
         ``lambda_max(A^T P + P A)`` (< 0 for a valid certificate).
     margin : float
-        Certified exponential rate of ``|y|``:
-        ``-lambda_max(A^T P + P A) / (2 lambda_max(P))``; then
-        ``|y(t)| <= sqrt(cond(P)) exp(-margin t) |y(0)|``.  NaN when invalid.
+        Certified exponential rate ``gamma`` of the linearization: the largest
+        ``gamma`` with ``A^T P + P A <= -2 gamma P`` (``-lambda_max`` of the pencil
+        ``(A^T P + P A, P)``, halved); then ``V' <= -2 gamma V`` and
+        ``|y(t)| <= sqrt(cond(P)) exp(-gamma t) |y(0)|``.  Never above the true
+        rate; equal to it for normal ``A``.  NaN when invalid.
     method : str
         How ``P`` was obtained.
     shift : float
@@ -288,7 +290,9 @@ class Stability:
         Nontrivial eigenvalues (spectrum of ``A_red``), real part descending.
     slowest_modes : tuple of Mode
         The first few eigenvalues (one per conjugate pair) and the agents
-        that move most in each.
+        that move most in each (relative to the others: the mode's
+        displacement is taken modulo the trivial motion that leaves the most
+        agents at rest).
     trivial_dim : int
         Number of trivial motions ``t`` removed (2, or 3 for pure classes).
     zero_eigs_check : float
@@ -878,12 +882,17 @@ def lyapunov_certificate(
         symmetry_rtol=symmetry_rtol,
     )
     solver_error = None
-    try:
-        with np.errstate(all="ignore"):
-            X = scipy.linalg.solve_continuous_lyapunov(As.T, -Qm) if k else np.zeros((0, 0))
-    except (np.linalg.LinAlgError, ValueError, scipy.linalg.LinAlgError) as exc:
-        X = np.full((k, k), np.nan)
-        solver_error = f"Lyapunov solver failed: {exc}"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            with np.errstate(all="ignore"):
+                X = scipy.linalg.solve_continuous_lyapunov(As.T, -Qm) if k else np.zeros((0, 0))
+        except (np.linalg.LinAlgError, ValueError, scipy.linalg.LinAlgError) as exc:
+            X = np.full((k, k), np.nan)
+            solver_error = f"Lyapunov solver failed: {exc}"
+    if caught:
+        # e.g. "eigenvalue pair whose sum is very close to zero": the re-check decides
+        method += f" [solver warned: {caught[0].message}]"
     X = np.real_if_close(np.asarray(X))
     if np.iscomplexobj(X):
         X = np.full((k, k), np.nan)
@@ -903,7 +912,9 @@ def lyapunov_certificate(
     P = 0.5 * (X + X.T)
     margin = float("nan")
     if chk.ok and k:
-        margin = -chk.max_eig_lyap / (2.0 * chk.max_eig_P)
+        # largest gamma with A^T P + P A <= -2 gamma P  (generalized eigenproblem)
+        L = A.T @ P + P @ A
+        margin = -0.5 * float(scipy.linalg.eigh(0.5 * (L + L.T), P, eigvals_only=True)[-1])
     return Certificate(P, chk.min_eig_P, chk.max_eig_lyap, margin, method, float(shift), chk)
 
 
@@ -912,7 +923,35 @@ def _sort_eigs(w: np.ndarray) -> np.ndarray:
     return np.lexsort((-w.imag, -w.real))
 
 
-def _modes(formation: Formation, Qb: np.ndarray, w: np.ndarray, V: np.ndarray, count: int):
+def _l1_representative(x: np.ndarray, T: np.ndarray, n: int, iters: int = 100) -> np.ndarray:
+    """``x - T a`` with ``a`` minimizing ``sum_i |(x - T a)_i|`` (per-agent 2-norms).
+
+    Iteratively reweighted least squares (Weiszfeld for pure translations).  It
+    picks the trivial motion that leaves as many agents as possible at rest, so
+    a mode local to a few agents is reported on those agents only.
+    """
+    a = T.T @ x
+    for _ in range(iters):
+        r = np.sqrt((np.abs((x - T @ a).reshape(n, 2)) ** 2).sum(axis=1))
+        top = float(r.max()) if r.size else 0.0
+        if top == 0:
+            break
+        w = np.repeat(1.0 / np.maximum(r, 1e-9 * top), 2)
+        a_new = np.linalg.solve(T.T @ (w[:, None] * T), T.T @ (w * x))
+        done = float(np.linalg.norm(a_new - a)) <= 1e-12 * max(float(np.linalg.norm(a)), 1.0)
+        a = a_new
+        if done:
+            break
+    return x - T @ a
+
+
+def _modes(formation: Formation, red: ReducedSystem, w: np.ndarray, V: np.ndarray, count: int):
+    """Describe the first ``count`` modes by the agents that move most.
+
+    A mode is a displacement ``Q v`` defined modulo trivial motions; it is shown
+    with the trivial motion that leaves the most agents at rest (least sum of
+    per-agent displacements), so "mostly C" means C moves relative to the others.
+    """
     modes: list[Mode] = []
     ids = formation.ids
     for idx in range(len(w)):
@@ -923,7 +962,7 @@ def _modes(formation: Formation, Qb: np.ndarray, w: np.ndarray, V: np.ndarray, c
             abs(m.eigenvalue - lam.conjugate()) <= 1e-9 * max(1, abs(lam)) for m in modes
         ):
             continue
-        x = (Qb @ V[:, idx]).reshape(formation.n, 2)
+        x = _l1_representative(red.Q @ V[:, idx], red.T, formation.n).reshape(formation.n, 2)
         mag = np.sqrt((np.abs(x) ** 2).sum(axis=1))
         top = float(mag.max()) if mag.size else 0.0
         if top == 0:
@@ -1062,7 +1101,7 @@ def stability(
         reasons.append("no certificate requested")
     certified = bool(stable and cert is not None and cert.valid)
 
-    modes = _modes(formation, red.Q, w, V, n_modes) if k else ()
+    modes = _modes(formation, red, w, V, n_modes) if k else ()
     tolerances = {
         "tol": float(tol),
         "equilibrium_rtol": float(equilibrium_rtol),

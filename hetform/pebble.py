@@ -261,7 +261,7 @@ class MixedPebbleGame:
         return pure.can_add(i, j) and self.all.can_add(i, j)
 
     def try_add(self, i: int, j: int, kind: str) -> bool:
-        """Accept edge ``i -> j`` of ``kind`` iff it is generically independent; return whether it was."""
+        """Accept edge ``i -> j`` of ``kind`` iff generically independent; return whether it was."""
         if not self.can_add(i, j, kind):
             return False
         # Both games hold l + 1 pebbles on {i, j} after their own can_add, and

@@ -55,11 +55,17 @@ def verdict_line(rep: FileReport) -> str:
         + f" (rank {rank}/{g.required_rank})",
         {True: "persistent", False: "NOT persistent", None: "persistence undecided"}[p.persistent],
         f"{p.structure}" + (f" [{', '.join(f.ids[i] for i in p.leaders)}]" if p.leaders else ""),
-        f"{s.count}{'+' if s.capped else ''} realization(s)",
+        (
+            f"{s.count}{'+' if s.capped else ''} realization(s)"
+            if g.rigid
+            else "a continuum of realizations"
+        ),
     ]
     if rep.merge is not None and rep.merge.steps:
-        parts.append(("derived" if rep.merge.derived else "given") + f" merge order of "
-                     f"{len(rep.merge.steps)} steps")
+        parts.append(
+            ("derived" if rep.merge.derived else "given") + f" merge order of "
+            f"{len(rep.merge.steps)} step{'s' if len(rep.merge.steps) != 1 else ''}"
+        )
     return f"{head} — " + ", ".join(parts)
 
 
@@ -89,8 +95,13 @@ def _tables(rep: FileReport, console: Console) -> None:
         for c in ("agent", "sensing", "out-degree", "DOF", "position (selected realization)"):
             t.add_column(c)
         pos = shp.positions
+        tiny = 1e-9 * (float(abs(pos).max()) if pos is not None and pos.size else 1.0)
         for i, a in enumerate(f.agents):
-            p = "-" if pos is None else f"({pos[i, 0]:.4g}, {pos[i, 1]:.4g})"
+            p = (
+                "-"
+                if pos is None
+                else "(" + ", ".join(f"{(0.0 if abs(x) < tiny else x):.4g}" for x in pos[i]) + ")"
+            )
             t.add_row(a.id, a.sensing, str(per.out_degree[i]), str(per.dof[i]), p)
         console.print(t)
     if rep.merge is not None and rep.merge.steps and len(rep.merge.steps) <= 60:

@@ -568,7 +568,11 @@ def realize(
     if sketch is not None:
         devs = [deviation(cls, r, sketch) for r in reals]
         sel = int(np.argmin(devs))
-        reals = [align(cls, r, sketch) if k == sel else r for k, r in enumerate(reals)]
+        # The construction already puts the core where the sketch has it (translation,
+        # and direction or scale for pure classes); a distance-only shape may still be
+        # the sketch's mirror image, and a least-squares one sits anywhere.
+        if method != "construction" or cls == DISTANCE_ONLY:
+            reals = [align(cls, r, sketch) if k == sel else r for k, r in enumerate(reals)]
     else:
         sel = 0
     pos = reals[sel]

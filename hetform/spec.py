@@ -40,7 +40,7 @@ from pathlib import Path
 
 from . import _yaml
 from ._yaml import Map, Node, Scalar, Seq, Void, as_number, as_string, describe
-from .model import BEARING, DISTANCE, Agent, Edge, Finding, Formation, Loc, unit
+from .model import BEARING, DISTANCE, Agent, Edge, Finding, Formation, Loc, Sensing, unit
 
 __all__ = ["FORMAT_VERSION", "SPEC_RULES", "LoadResult", "load_spec", "load_spec_text"]
 
@@ -49,7 +49,7 @@ FORMAT_VERSION = 1
 
 #: Rule id -> one-line description of every finding the loader can report.
 SPEC_RULES: dict[str, str] = {
-    "spec-encoding": "the file is not UTF-8 text (UTF-16/32, invalid bytes, NUL or control characters)",
+    "spec-encoding": "the file is not UTF-8 text (UTF-16/32, bad bytes, NUL or control chars)",
     "spec-empty": "the file holds no YAML content",
     "yaml-syntax": "the YAML cannot be parsed (bad indentation, tabs, unclosed brackets, ...)",
     "yaml-depth": "the YAML nests deeper than the loader accepts",
@@ -68,7 +68,7 @@ SPEC_RULES: dict[str, str] = {
     "spec-self-loop": "an edge from an agent to itself",
     "spec-duplicate-edge": "two edges with the same `from` and `to`",
     "spec-constraint-kind": "an edge's constraint does not match the sensing of its `from` agent",
-    "spec-merge": "the `merge:` order is malformed (empty item, agent twice or missing, small core)",
+    "spec-merge": "the `merge:` order is malformed (empty item, agent twice or missing, core < 2)",
 }
 
 _NAME = re.compile(r"[A-Za-z0-9_.-]+")
@@ -205,7 +205,9 @@ class _Checker:
         if value is None:
             return None
         if value <= 0:
-            self.error("spec-value", f"{what} must be > 0, got {value}; write a positive number", node.loc)
+            self.error(
+                "spec-value", f"{what} must be > 0, got {value}; write a positive number", node.loc
+            )
             return None
         return float(value)
 
@@ -226,7 +228,10 @@ class _Checker:
             )
             return None
         names = form.strip("[]").split(", ")
-        xy = [self.number(item, f"{what}: {axis}") for item, axis in zip(node.items, names)]
+        xy = [
+            self.number(item, f"{axis} in {what}")
+            for item, axis in zip(node.items, names, strict=True)
+        ]
         if xy[0] is None or xy[1] is None:
             return None
         return (float(xy[0]), float(xy[1]))
@@ -239,7 +244,8 @@ class _Checker:
             return None
         if not isinstance(node, Map):
             self.error(
-                "spec-type", f"{where} must be a mapping such as `{example}`, got {describe(node)}",
+                "spec-type",
+                f"{where} must be a mapping such as `{example}`, got {describe(node)}",
                 node.loc,
             )
             return None
@@ -251,11 +257,15 @@ class _Checker:
                 out[key] = (knode, vnode)
                 continue
             best = _closest(key, known)
-            hint = f"did you mean `{best}`? " if best else ""
+            keys = ", ".join(known)
+            hint = (
+                f"did you mean `{best}`? (the keys are: {keys})"
+                if best
+                else f"the keys are: {keys}"
+            )
             self.error(
                 "spec-unknown-key",
-                f"unknown key {_yaml.quoted(key)} in {where}; {hint}"
-                f"(the keys are: {', '.join(known)})",
+                f"unknown key {_yaml.quoted(key)} in {where}; {hint}",
                 knode.loc,
             )
         return out
@@ -275,15 +285,18 @@ class _Checker:
                 root.loc,
             )
             return None
+        # The version first: the keys of another format version are not ours to judge.
+        if not self.version(root, {k: (kn, vn) for k, kn, vn in root.entries if k == "hetform"}):
+            return None
         top = self.mapping(root, "the top level", _TOP_KEYS, "hetform: 1")
         assert top is not None
-        if not self.version(root, top):
-            return None
 
         name = None
         if "name" not in top:
             self.error(
-                "spec-missing-key", "the spec has no `name`; add e.g. `name: my-formation`", root.loc
+                "spec-missing-key",
+                "the spec has no `name`; add e.g. `name: my-formation`",
+                root.loc,
             )
         else:
             name = self.name(top["name"][1])
@@ -340,8 +353,8 @@ class _Checker:
             fixed = re.sub(r"[^A-Za-z0-9_.-]+", "-", name).strip("-") or "my-formation"
             self.error(
                 "spec-value",
-                f"the name {_yaml.quoted(name)} may only contain letters, digits, `_`, `.` and `-`; "
-                f"write e.g. `name: {fixed}`",
+                f"the name {_yaml.quoted(name)} may only contain letters, digits, `_`, `.` "
+                f"and `-`; write e.g. `name: {fixed}`",
                 node.loc,
             )
             return None
@@ -357,7 +370,8 @@ class _Checker:
         yet = " yet" if dim == 3 else ""
         self.error(
             "spec-dimension",
-            f"dimension {dim} is not supported{yet}; only 2 (write `dimension: 2` or remove the key)",
+            f"dimension {dim} is not supported{yet}; only 2 (write `dimension: 2` or remove "
+            "the key)",
             node.loc,
         )
 
@@ -367,7 +381,8 @@ class _Checker:
         if "agents" not in top:
             self.error(
                 "spec-missing-key",
-                f"the spec has no `agents`; add a mapping of agent id to agent, e.g. `agents: {{{example}}}`",
+                "the spec has no `agents`; add a mapping of agent id to agent, e.g. "
+                f"`agents: {{{example}}}`",
                 root.loc,
             )
             return ()
@@ -384,7 +399,9 @@ class _Checker:
             return ()
         if not node.entries:
             self.error(
-                "spec-value", f"`agents` is empty; list at least one agent, e.g. `{example}`", node.loc
+                "spec-value",
+                f"`agents` is empty; list at least one agent, e.g. `{example}`",
+                node.loc,
             )
             return ()
         out: list[Agent] = []
@@ -440,7 +457,7 @@ class _Checker:
             return None
         return Agent(key, entry.sensing, entry.position, knode.loc)  # type: ignore[arg-type]
 
-    def agent_ref(self, node: Node, what: str, context: str) -> _AgentEntry | None:
+    def agent_ref(self, node: Node, what: str, context: str, key: str = "") -> _AgentEntry | None:
         """The agent named by ``node`` (a string); reports unknown ids."""
         ident = self.string(node, what)
         if ident is None:
@@ -456,7 +473,7 @@ class _Checker:
             )
             self.error(
                 "spec-unknown-agent",
-                f"{context}: {_yaml.quoted(ident)} is not an agent; {hint} "
+                f"{context}: `{key}{ident}` names no agent; {hint} "
                 "(every agent must be declared under `agents:`)",
                 node.loc,
             )
@@ -499,7 +516,10 @@ class _Checker:
             return None
         ends: dict[str, _AgentEntry | None] = {}
         ids: dict[str, str | None] = {}
-        for end, role in (("from", "the agent that measures and controls"), ("to", "the measured agent")):
+        for end, role in (
+            ("from", "the agent that measures and controls"),
+            ("to", "the measured agent"),
+        ):
             if end not in fields:
                 self.error(
                     "spec-missing-key",
@@ -509,10 +529,12 @@ class _Checker:
                 ends[end], ids[end] = None, None
                 continue
             vnode = fields[end][1]
-            ends[end] = self.agent_ref(vnode, f"`{end}` of edge {number}", f"edge {number}: `{end}`")
-            ids[end] = ends[end].id if ends[end] is not None else None
+            found = self.agent_ref(vnode, f"`{end}` of edge {number}", f"edge {number}", f"{end}: ")
+            ends[end], ids[end] = found, (found.id if found is not None else None)
         tail, head = ends["from"], ends["to"]
-        label = f"{ids['from']}->{ids['to']}" if tail is not None and head is not None else str(number)
+        label = (
+            f"{ids['from']}->{ids['to']}" if tail is not None and head is not None else str(number)
+        )
 
         ok = tail is not None and head is not None
         if tail is not None and head is not None:
@@ -528,7 +550,8 @@ class _Checker:
                 first = seen[(tail.id, head.id)]
                 self.error(
                     "spec-duplicate-edge",
-                    f"edge {label} is given twice (first at line {first.line}); remove one of them",
+                    f"edge {label} is given twice (first at line {first.line}, column "
+                    f"{first.column}); remove one of them",
                     item.loc,
                 )
                 ok = False
@@ -549,7 +572,7 @@ class _Checker:
                 need = "distance: <number>" if sensing == DISTANCE else "bearing: [x, y]"
                 self.error(
                     "spec-constraint-kind",
-                    f"{tail.id} senses {sensing}, so edge {label} needs `{need}`, not `{key}`",  # type: ignore[union-attr]
+                    f"{ids['from']} senses {sensing}, so edge {label} needs `{need}`, not `{key}`",
                     knode.loc,
                 )
                 ok = False
@@ -571,9 +594,16 @@ class _Checker:
                 bearing = value  # type: ignore[assignment]
         if sensing == DISTANCE and distance is None or sensing == BEARING and bearing is None:
             return None
+        kind: Sensing = DISTANCE if sensing == DISTANCE else BEARING
         return Edge(
-            tail.index, head.index, sensing, distance=distance, bearing=bearing,  # type: ignore[arg-type]
-            gain=gain, derived=derived, loc=item.loc,
+            tail.index,
+            head.index,
+            kind,
+            distance=distance,
+            bearing=bearing,
+            gain=gain,
+            derived=derived,
+            loc=item.loc,
         )
 
     def direction(self, node: Node, what: str, label: str) -> tuple[float, float] | None:
@@ -634,7 +664,8 @@ class _Checker:
         if not isinstance(node, Seq):
             self.error(
                 "spec-type",
-                f"`merge` must be a list of lists of agent ids, e.g. `{example}`, got {describe(node)}",
+                f"`merge` must be a list of lists of agent ids, e.g. `{example}`, "
+                f"got {describe(node)}",
                 node.loc,
             )
             return None, None
@@ -686,7 +717,8 @@ class _Checker:
                     self.error(
                         "spec-merge",
                         f"agent {entry.id} is listed twice in `merge` (first at line "
-                        f"{listed[entry.id].line}); each agent joins exactly once",
+                        f"{listed[entry.id].line}, column {listed[entry.id].column}); each agent "
+                        "joins exactly once: remove this one",
                         member.loc,
                     )
                     continue
@@ -698,7 +730,7 @@ class _Checker:
             self.error(
                 "spec-merge",
                 f"`merge` does not list {_names(missing)}; every agent must appear exactly once: "
-                "add them to an item",
+                f"add {'it' if len(missing) == 1 else 'them'} to an item",
                 node.loc,
             )
         locs = tuple(item.loc for item in node.items)

@@ -440,11 +440,29 @@ def merge_order(formation: Formation) -> MergeResult:
         return MergeResult(True, (), False, ())
     peel = _peel(formation)
     if peel is None:
-        findings.append(Finding(
-            "merge-none", "warning",
-            "no merge order exists by adding one agent with two edges at a time (every agent "
-            "of some rigid part has three or more edges); give `merge:` explicitly if the "
-            "formation is assembled in groups"))
+        deg = [0] * formation.n
+        for e in formation.edges:
+            deg[e.tail] += 1
+            deg[e.head] += 1
+        weak = [a.id for a, d in zip(formation.agents, deg) if d < 2]
+        if weak:
+            why = (
+                f"{', '.join(weak)} {'has' if len(weak) == 1 else 'have'} fewer than two "
+                "edges, so cannot join with two constraints"
+            )
+        else:
+            why = (
+                "removing agents with two edges gets stuck: every remaining agent has three "
+                "or more edges and none can be removed keeping the rest rigid"
+            )
+        findings.append(
+            Finding(
+                "merge-none",
+                "warning",
+                f"no merge order exists by adding one agent with two constraints at a time: {why}; "
+                "give `merge:` explicitly if the formation is assembled in groups",
+            )
+        )
         return MergeResult(True, (), False, tuple(findings))
     build = peel[::-1]
     groups = [(build[:2], None)] + [([v], None) for v in build[2:]]

@@ -402,7 +402,12 @@ def test_slowest_modes_name_the_moving_agents():
     # two-agent core plus a far, weakly controlled unilateral agent C: C's mode is slowest
     f = make_formation(
         [("A", "distance", (0, 0)), ("B", "bearing", (2, 0)), ("C", "distance", (1, 3))],
-        [("A", "B", None, 2.0), ("B", "A", None, 2.0), ("C", "A", None, 0.01), ("C", "B", None, 0.02)],
+        [
+            ("A", "B", None, 2.0),
+            ("B", "A", None, 2.0),
+            ("C", "A", None, 0.01),
+            ("C", "B", None, 0.02),
+        ],
     )
     s = stability(f, f.sketch())
     assert s.certified
@@ -454,7 +459,9 @@ def test_unstable_matrix_is_not_certified():
     A = np.array([[0.5, 1.0], [0.0, -1.0]])
     cert = lyapunov_certificate(A)
     assert not cert.valid
-    assert any("not positive definite" in r or "not negative definite" in r for r in cert.check.reasons)
+    assert any(
+        "not positive definite" in r or "not negative definite" in r for r in cert.check.reasons
+    )
     assert np.isnan(cert.margin)
 
 
@@ -477,6 +484,9 @@ def test_check_certificate_rejects_bad_matrices():
     assert not r.ok and any("not symmetric" in x for x in r.reasons)
     r = check_certificate(A, 2.0 * good, Q=np.eye(2))  # valid Lyapunov matrix, wrong equation
     assert not r.ok and any("residual" in x for x in r.reasons)
+    # Cholesky alone would accept this; the relative test rejects a numerically singular P
+    r = check_certificate(np.diag([-1.0, -1.0]), np.diag([1.0, 1e-14]))
+    assert not r.ok and r.cholesky_ok and "safely positive definite" in r.reasons[0]
     r = check_certificate(A, np.full((2, 2), np.nan))
     assert not r.ok and "non-finite" in r.reasons[0]
 
@@ -528,12 +538,25 @@ def _paper_six_agents(mirror5=False):
     y = np.sqrt(9.05**2 - x6**2)
     p["6"] = (x6, y)
     p["5"] = (-5 + (-1 if mirror5 else 1) * np.sqrt(7.66**2 - y**2), y)
-    kinds = dict(zip("123456", ["distance", "bearing", "bearing", "distance", "bearing", "distance"],
-                     strict=True))
-    edges = [("1", "2", 5.0, 3), ("1", "3", 5 * np.sqrt(2), 3), ("2", "1", (1, 0), 3),
-             ("2", "3", (0, -1), 3), ("3", "4", (-1, 1), 3), ("4", "2", 5.0, 3),
-             ("4", "5", 7.66, 3.8), ("5", "6", (1, 0), 3.8), ("6", "1", 7.66, 3),
-             ("6", "2", 9.05, 3)]
+    kinds = dict(
+        zip(
+            "123456",
+            ["distance", "bearing", "bearing", "distance", "bearing", "distance"],
+            strict=True,
+        )
+    )
+    edges = [
+        ("1", "2", 5.0, 3),
+        ("1", "3", 5 * np.sqrt(2), 3),
+        ("2", "1", (1, 0), 3),
+        ("2", "3", (0, -1), 3),
+        ("3", "4", (-1, 1), 3),
+        ("4", "2", 5.0, 3),
+        ("4", "5", 7.66, 3.8),
+        ("5", "6", (1, 0), 3.8),
+        ("6", "1", 7.66, 3),
+        ("6", "2", 9.05, 3),
+    ]
     return make_formation([(a, kinds[a], p[a]) for a in "123456"], edges)
 
 
@@ -550,3 +573,21 @@ def test_paper_six_agent_example():
     g = _paper_six_agents(mirror5=True)
     s2 = stability(g, g.sketch())
     assert s2.equilibrium_residual < 1e-12 and not s2.stable
+
+
+def test_single_agent_and_edgeless_formations():
+    one = make_formation([("A", "bearing", (1.0, 2.0))], [])
+    s = stability(one, one.sketch())
+    assert s.eigenvalues == () and s.trivial_dim == 2 and s.stable
+    two = make_formation([("A", "bearing", (0, 0)), ("B", "distance", (1, 0))], [])
+    s = stability(two, two.sketch())
+    assert not s.stable and len(s.eigenvalues) == 2 and s.spectral_abscissa == 0.0
+
+
+def test_large_systems_warn(monkeypatch):
+    import hetform.dynamics as dyn
+
+    monkeypatch.setattr(dyn, "DENSE_LIMIT", 4)
+    f = random_rigid(np.random.default_rng(0), 3)
+    with pytest.warns(dyn.HetformWarning, match="dense O"):
+        dyn.reduced_matrix(f, f.sketch(), None)

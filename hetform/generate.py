@@ -1,0 +1,117 @@
+"""Random formations grown by the paper's merge cases (for tests, benchmarks and exploration).
+
+:func:`grow` builds a minimally persistent heterogeneous formation: a
+distance/bearing core, then one agent at a time joining either unilaterally
+(C1: two edges from the new agent) or by interconnection (C2: an edge from a
+leader or co-leader to the new agent and one from the new agent to another
+agent).  Every agent keeps at most two constraints, so the total DOF stays 2.
+Positions are drawn so that each new agent's two constraint directions are far
+from parallel (no degenerate shape).  Deterministic per seed.
+
+Complexity: O(n) expected (a bounded number of placement tries per agent).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hetform.model import BEARING, DISTANCE, Formation, make_formation
+
+#: Smallest ``|sin|`` between the two constraint directions of a joining agent.
+MIN_SIN = 0.3
+#: Placement tries per agent before the constraint on the angle is relaxed.
+TRIES = 50
+
+
+def grow(
+    n: int,
+    *,
+    seed: int = 0,
+    interconnection_share: float = 0.3,
+    bearing_share: float = 0.5,
+    spread: float = 10.0,
+    gains: float | None = None,
+) -> Formation:
+    """A random minimally persistent heterogeneous formation of ``n >= 2`` agents with its merge order.
+
+    Parameters
+    ----------
+    n : int
+        Number of agents.
+    seed : int
+        Seed of :func:`numpy.random.default_rng`.
+    interconnection_share : float
+        Probability that an agent joins by interconnection (C2) when a leader
+        or co-leader is available, else unilaterally (C1).
+    bearing_share : float
+        Probability that a joining agent senses bearing.
+    spread : float
+        Typical distance between neighbours.
+    gains : float, optional
+        Gain put on every edge (None: no gains, to be synthesized).
+
+    Examples
+    --------
+    >>> f = grow(5, seed=1)
+    >>> f.n, f.m, f.formation_class
+    (5, 8, 'heterogeneous')
+    """
+    if n < 2:
+        raise ValueError("a formation needs at least two agents")
+    rng = np.random.default_rng(seed)
+    ids = [f"R{i + 1}" for i in range(n)]
+    sensing = [DISTANCE, BEARING] + [
+        BEARING if rng.random() < bearing_share else DISTANCE for _ in range(n - 2)
+    ]
+    pos = np.zeros((n, 2))
+    pos[1] = [spread, 0.0]
+    out = [1, 1] + [0] * (n - 2)  # out-degree so far
+    edges: list[tuple[str, str]] = [(ids[0], ids[1]), (ids[1], ids[0])]
+    for v in range(2, n):
+        free = [a for a in range(v) if out[a] < 2]
+        inter = bool(free) and rng.random() < interconnection_share
+        best = None
+        for t in range(TRIES):
+            if inter:
+                a = int(rng.choice(free))
+                others = [b for b in range(v) if b != a]
+                b = int(rng.choice(others))
+            else:
+                a, b = (int(x) for x in rng.choice(v, size=2, replace=False))
+            base = pos[[a, b]].mean(axis=0)
+            p = base + rng.normal(scale=spread, size=2)
+            u1 = p - pos[a]
+            u2 = p - pos[b]
+            if min(np.hypot(*u1), np.hypot(*u2)) < 0.2 * spread:
+                continue
+            # constraint directions of v: distance -> along the edge, bearing -> normal to it
+            d1 = _direction(u1, sensing[a] if inter else sensing[v])
+            d2 = _direction(u2, sensing[v])
+            s = abs(d1[0] * d2[1] - d1[1] * d2[0])
+            # and v, a, b far from collinear (else the shape is nearly degenerate globally)
+            s = min(s, abs(u1[0] * u2[1] - u1[1] * u2[0]) / (np.hypot(*u1) * np.hypot(*u2)))
+            if best is None or s > best[0]:
+                best = (s, a, b, p)
+            if s >= MIN_SIN or t == TRIES - 1:
+                break
+        assert best is not None
+        _, a, b, p = best
+        pos[v] = p
+        if inter:
+            edges += [(ids[a], ids[v]), (ids[v], ids[b])]
+            out[a] += 1
+            out[v] += 1
+        else:
+            edges += [(ids[v], ids[a]), (ids[v], ids[b])]
+            out[v] += 2
+    agents = [(ids[i], sensing[i], (float(pos[i, 0]), float(pos[i, 1]))) for i in range(n)]
+    es = [(a, b, None, gains) for a, b in edges]
+    merge = [[ids[0], ids[1]]] + [[ids[i]] for i in range(2, n)]
+    return make_formation(agents, es, name=f"grown-{n}-{seed}", merge=merge)
+
+
+def _direction(u: np.ndarray, kind: str) -> np.ndarray:
+    g = u / math.hypot(*u)
+    return g if kind == DISTANCE else np.array([-g[1], g[0]])

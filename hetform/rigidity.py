@@ -1,0 +1,1008 @@
+"""Infinitesimal rigidity of a formation at a given shape (Section III-A of the paper).
+
+A shape is ``positions``, an ``(n, 2)`` array (row ``i`` = ``p_i``).  For edge
+``i -> j``, ``z_ij = p_j - p_i`` and ``g_ij = z_ij / |z_ij|``.
+
+Rigidity matrix
+    One row per edge, ``m x 2n``.  A distance edge constrains ``|z_ij|``, whose
+    differential is ``g_ij^T (dp_j - dp_i)``.  A bearing edge constrains
+    ``g_ij``, whose differential is ``(I - g g^T) / |z| (dp_j - dp_i)``; in the
+    plane ``I - g g^T = gbar gbar^T`` with ``gbar = J g`` (``g`` turned by +90
+    degrees), a rank-one matrix, so the single row ``gbar^T (dp_j - dp_i)`` has
+    the same kernel.  Rows are built from unit vectors (the ``1/|z|`` factor
+    is dropped; every row has norm ``sqrt(2)``), so the rank and the singular
+    values do not depend on the scale of the shape.
+
+    The paper's ``R(p) = dF_DB/dp`` has ``(d + 1) m`` rows: one length row and
+    ``d`` bearing rows per edge, of which an edge uses the length row if it is
+    a distance edge and the ``d`` bearing rows if it is a bearing edge (the
+    others are zero; read literally, with every edge contributing both, every
+    edge would fix its whole vector ``z_ij`` and a spanning tree would be
+    rigid).  Its non-zero rows are our rows up to the factor ``1/|z|`` plus, for
+    bearing edges, a second copy of the same row times ``gbar``, so both
+    matrices have the same rank and kernel; ``tests/test_rigidity.py`` checks
+    this against a finite-difference Jacobian of ``F_DB``.
+
+Trivial motions (always in the kernel)
+    translations; plus the rotation ``p -> J p`` for distance-only formations;
+    plus the scaling ``p -> p - centroid`` for bearing-only ones.  A shape is
+    infinitesimally rigid iff ``rank R == model.required_rank``: ``2n - 2``
+    (heterogeneous) or ``2n - 3`` (pure).
+
+References
+----------
+.. [ZZ16] S. Zhao and D. Zelazo, "Bearing rigidity and almost global bearing-only
+   formation stabilization", IEEE TAC 61 (2016) 1255-1268.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from hetform.errors import HetformError
+from hetform.model import BEARING, BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
+from hetform.pebble import generic_rigidity
+
+__all__ = [
+    "ConstructionOrderError",
+    "ConstructionRank",
+    "DegenerateAgent",
+    "InfinitesimalRigidity",
+    "Motion",
+    "ShapeError",
+    "construction_rank",
+    "describe_motion",
+    "infinitesimal_rigidity",
+    "local_degeneracies",
+    "rigidity_matrix",
+    "trivial_motions",
+]
+
+#: Default relative rank tolerance: singular value ``s`` counts iff ``s > RANK_TOL * s_max``.
+RANK_TOL = 1e-9
+#: Default relative speed below which an agent counts as fixed in a motion description.
+MOTION_TOL = 1e-6
+#: Largest formation whose rank is computed by a dense SVD (cost O(m n^2)).
+MAX_DENSE_AGENTS = 2500
+
+_J = np.array([[0.0, -1.0], [1.0, 0.0]])  # rotation by +90 degrees
+
+
+class ShapeError(HetformError, ValueError):
+    """A shape cannot be analysed: wrong array shape, non-finite entries or a zero-length edge."""
+
+
+class ConstructionOrderError(HetformError, ValueError):
+    """A construction order is not a permutation or does not add two edges per agent."""
+
+
+# --------------------------------------------------------------------------- helpers
+def _positions(formation: Formation, positions: np.ndarray | None) -> np.ndarray:
+    if formation.dimension != 2:
+        raise ShapeError(
+            f"only planar formations are supported, got dimension {formation.dimension}"
+        )
+    if positions is None:
+        positions = formation.sketch()
+        if positions is None:
+            raise ShapeError(
+                "no positions given and the spec has no sketch positions for every agent"
+            )
+    p = np.asarray(positions, dtype=float)
+    if p.shape != (formation.n, 2):
+        raise ShapeError(f"positions must have shape ({formation.n}, 2), got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ShapeError("positions contain NaN or infinite entries")
+    return p
+
+
+def _fmt(v: Sequence[float] | np.ndarray) -> str:
+    # "+ 0.0" turns -0.00 into 0.00
+    return f"({round(float(v[0]), 2) + 0.0:.2f}, {round(float(v[1]), 2) + 0.0:.2f})"
+
+
+def _id_list(formation: Formation, agents: Sequence[int], limit: int = 8) -> str:
+    names = [formation.agents[i].id for i in agents[:limit]]
+    if len(agents) > limit:
+        names.append(f"{len(agents) - limit} more")
+    if len(names) <= 1:
+        return "".join(names)
+    return ", ".join(names[:-1]) + " and " + names[-1] if len(agents) > limit else ", ".join(names)
+
+
+def _edge_rows(formation: Formation, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tails, heads and the unit vector ``v`` of each edge's row (``-v`` at tail, ``+v`` at head).
+
+    Raises ShapeError for a zero-length edge.
+    """
+    m = formation.m
+    tails = np.array([e.tail for e in formation.edges], dtype=int).reshape(m)
+    heads = np.array([e.head for e in formation.edges], dtype=int).reshape(m)
+    z = p[heads] - p[tails]
+    length = np.hypot(z[:, 0], z[:, 1])
+    bad = np.flatnonzero(~(length > 0))
+    if bad.size:
+        e = formation.edges[int(bad[0])]
+        raise ShapeError(
+            f"edge {formation.edge_key(e)} has zero length at this shape: "
+            "its direction is undefined"
+        )
+    v = z / length[:, None]
+    bearing = np.array([e.kind == BEARING for e in formation.edges], dtype=bool).reshape(m)
+    v[bearing] = v[bearing] @ _J.T
+    return tails, heads, v
+
+
+# --------------------------------------------------------------------------- matrices
+def rigidity_matrix(formation: Formation, positions: np.ndarray | None = None) -> np.ndarray:
+    """The ``m x 2n`` heterogeneous rigidity matrix at ``positions``, one row per edge.
+
+    Parameters
+    ----------
+    formation : Formation
+    positions : (n, 2) array, optional
+        The shape; the spec's sketch positions when omitted.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, 2n)
+        Row ``k`` for edge ``i -> j``: ``-v`` in columns ``2i, 2i+1`` and ``+v``
+        in columns ``2j, 2j+1``, with ``v = g_ij`` for a distance edge and
+        ``v = J g_ij`` (``g_ij`` turned by +90 degrees) for a bearing edge.
+
+    Raises
+    ------
+    ShapeError
+        Bad ``positions`` or an edge whose endpoints coincide (no direction).
+
+    Notes
+    -----
+    See the module docstring for why one row per bearing edge suffices in the
+    plane and how this relates to the paper's ``(d + 1) m``-row Jacobian of
+    ``F_DB``.  Cost ``O(m n)`` (dense storage).
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation([("A", "distance", (0, 0)), ("B", "bearing", (2, 0))],
+    ...                    [("A", "B"), ("B", "A")])
+    >>> (rigidity_matrix(f) + 0.0).tolist()
+    [[-1.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 1.0]]
+    """
+    p = _positions(formation, positions)
+    n, m = formation.n, formation.m
+    R = np.zeros((m, 2 * n))
+    if m == 0:
+        return R
+    tails, heads, v = _edge_rows(formation, p)
+    rows = np.arange(m)
+    R[rows, 2 * tails] = -v[:, 0]
+    R[rows, 2 * tails + 1] = -v[:, 1]
+    R[rows, 2 * heads] = v[:, 0]
+    R[rows, 2 * heads + 1] = v[:, 1]
+    return R
+
+
+def _orthonormal_columns(A: np.ndarray, tol: float) -> np.ndarray:
+    """Orthonormal basis of the column space of ``A`` (relative size <= tol dropped)."""
+    if A.size == 0:
+        return A.reshape(A.shape[0], 0)
+    U, s, _ = np.linalg.svd(A, full_matrices=False)
+    if s.size == 0 or s[0] == 0:
+        return A[:, :0]
+    return U[:, s > tol * s[0]]
+
+
+def trivial_motions(formation: Formation, positions: np.ndarray | None = None) -> np.ndarray:
+    """Orthonormal basis (``2n x t``) of the trivial infinitesimal motions of the class.
+
+    Translations (2 columns) always; plus the rotation ``p_i -> J (p_i - c)``
+    for distance-only formations; plus the scaling ``p_i -> p_i - c`` for
+    bearing-only ones (``c`` = centroid).  A rotation or scaling that vanishes
+    (``n == 1`` or all agents at one point) is dropped.
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation([("A", "distance", (0, 0)), ("B", "distance", (1, 0))], [("A", "B")])
+    >>> T = trivial_motions(f)
+    >>> T.shape, bool(np.allclose(rigidity_matrix(f) @ T, 0))
+    ((4, 3), True)
+    """
+    p = _positions(formation, positions)
+    n = formation.n
+    cols = [np.tile([1.0, 0.0], n), np.tile([0.0, 1.0], n)]
+    c = p - p.mean(axis=0) if n else p
+    cls = formation.formation_class
+    if cls == DISTANCE_ONLY:
+        cols.append((c @ _J.T).ravel())
+    elif cls == BEARING_ONLY:
+        cols.append(c.ravel())
+    return _orthonormal_columns(np.column_stack(cols) if n else np.zeros((0, 0)), 1e-12)
+
+
+# --------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class Motion:
+    """One non-trivial infinitesimal motion of a shape, and what it means.
+
+    Attributes
+    ----------
+    vector : tuple of float
+        Unit vector of length ``2n`` (``(dx_0, dy_0, dx_1, ...)``) in the kernel
+        of the rigidity matrix, orthogonal to the trivial motions; the
+        ``vector`` fields of all motions are an orthonormal basis.
+    velocities : tuple of (float, float)
+        ``vector`` plus the trivial motion that keeps as many agents still as
+        the search found, scaled so the fastest agent has speed 1 and signed so
+        that the first large component of the first moving agent is positive.
+        Also in the kernel.
+    moving, fixed : tuple of int
+        Agents whose speed in ``velocities`` is above / at most the motion
+        tolerance.
+    description : str
+        E.g. ``"R4 can move along (0.00, 1.00) relative to R1, R2, R3"``.
+    """
+
+    vector: tuple[float, ...]
+    velocities: tuple[tuple[float, float], ...]
+    moving: tuple[int, ...]
+    fixed: tuple[int, ...]
+    description: str
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "velocities": [list(v) for v in self.velocities],
+            "moving": list(self.moving),
+            "fixed": list(self.fixed),
+            "description": self.description,
+        }
+
+
+@dataclass(frozen=True)
+class DegenerateAgent:
+    """An agent whose constraints, restricted to its own two coordinates, are parallel rows.
+
+    Attributes
+    ----------
+    agent : int
+    edges : tuple of int
+        The edges examined (all give parallel rows in the agent's columns).
+    scope : str
+        ``"own"``: the agent's out-edges, the constraints it maintains itself;
+        it cannot fix its position from its own measurements (a local
+        diagnosis: other agents' edges may still make the shape rigid).
+        ``"incident"``: every edge at the agent; the shape is then certainly
+        not infinitesimally rigid, as the agent alone can move along
+        ``direction`` (a non-trivial motion: it fixes every other agent; not
+        reported for two-agent pure formations, where it is a rotation or
+        scaling).
+        ``"construction"``: its edges to earlier agents of a construction order
+        (see :func:`construction_rank`); also certain flexibility.
+    direction : (float, float)
+        Unit vector orthogonal to the rows: the motion those rows do not see.
+    message : str
+    """
+
+    agent: int
+    edges: tuple[int, ...]
+    scope: Literal["own", "incident", "construction"]
+    direction: tuple[float, float]
+    message: str
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "agent": self.agent,
+            "edges": list(self.edges),
+            "scope": self.scope,
+            "direction": list(self.direction),
+            "message": self.message,
+        }
+
+
+@dataclass(frozen=True)
+class ConstructionRank:
+    """Rank of the rigidity matrix from a construction order (see :func:`construction_rank`).
+
+    Attributes
+    ----------
+    order : tuple of int
+        The agents in construction order.
+    rank, required_rank : int
+    rigid : bool
+    singular_steps : tuple of int
+        Agents whose block (rows of their edges to earlier agents, their own
+        two columns) is singular.
+    min_block_ratio : float
+        Smallest ``s_2 / s_1`` over the 2x2 blocks (1 = perpendicular rows,
+        0 = parallel); ``inf`` when there is none.
+    kernel : numpy.ndarray, shape (2n, q)
+        Orthonormal basis of the kernel of the rigidity matrix (trivial motions
+        included).
+    """
+
+    order: tuple[int, ...]
+    rank: int
+    required_rank: int
+    rigid: bool
+    singular_steps: tuple[int, ...]
+    min_block_ratio: float
+    kernel: np.ndarray
+
+
+@dataclass(frozen=True)
+class InfinitesimalRigidity:
+    """Infinitesimal rigidity verdict at a shape, with the numbers it rests on.
+
+    Attributes
+    ----------
+    formation_class : str
+    rank : int
+        Numerical rank of :func:`rigidity_matrix` at the shape.
+    required_rank : int
+        ``2n - 2`` (heterogeneous) or ``2n - 3`` (pure).
+    generic_rank : int
+        Rank for generic positions (pebble game, :mod:`hetform.pebble`).
+    rigid : bool
+        ``rank == required_rank``.
+    method : str
+        ``"svd"`` or ``"construction"``.
+    rank_tol : float
+        Relative tolerance: singular value ``s_i`` counts iff ``s_i > rank_tol * sigma_max``.
+    singular_values : tuple of float
+        All ``min(m, 2n)`` singular values, descending (the other
+        ``2n - min(m, 2n)`` are exactly 0).  Empty for ``method="construction"``.
+    sigma_max, smallest_nonzero, largest_zero : float or None
+        ``s_1``; the smallest counted ``s_rank``; the largest not counted
+        ``s_{rank+1}`` (0.0 when all ``min(m, 2n)`` count).  None for
+        ``method="construction"``.
+    gap : float or None
+        ``smallest_nonzero / largest_zero`` (``inf`` if that is 0): how clearly
+        the rank is determined; a gap near 1 means the verdict hangs on the
+        tolerance.
+    motions : tuple of Motion
+        Basis of the non-trivial infinitesimal motions (empty iff rigid).
+    degenerate_agents : tuple of DegenerateAgent
+        Cheap local diagnosis of parallel rows at single agents.
+    shape_dependent_edges : tuple of int
+        Edges whose row is in the span of the rows of earlier edges at this
+        shape though generically it is not (computed only when
+        ``rank < generic_rank``, by the SVD method).
+    kernel_residual : float
+        ``max |R v|`` over the motions' vectors and the trivial motions: re-check
+        that all of them are in the kernel.
+    """
+
+    formation_class: str
+    rank: int
+    required_rank: int
+    generic_rank: int
+    rigid: bool
+    method: str
+    rank_tol: float
+    singular_values: tuple[float, ...]
+    sigma_max: float | None
+    smallest_nonzero: float | None
+    largest_zero: float | None
+    gap: float | None
+    motions: tuple[Motion, ...]
+    degenerate_agents: tuple[DegenerateAgent, ...]
+    shape_dependent_edges: tuple[int, ...]
+    kernel_residual: float
+
+    @property
+    def dof(self) -> int:
+        """Number of non-trivial infinitesimal motions, ``required_rank - rank``."""
+        return self.required_rank - self.rank
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "formation_class": self.formation_class,
+            "rank": self.rank,
+            "required_rank": self.required_rank,
+            "generic_rank": self.generic_rank,
+            "rigid": self.rigid,
+            "method": self.method,
+            "rank_tol": self.rank_tol,
+            "singular_values": list(self.singular_values),
+            "sigma_max": self.sigma_max,
+            "smallest_nonzero": self.smallest_nonzero,
+            "largest_zero": self.largest_zero,
+            "gap": self.gap,
+            "motions": [mo.to_dict() for mo in self.motions],
+            "degenerate_agents": [d.to_dict() for d in self.degenerate_agents],
+            "shape_dependent_edges": list(self.shape_dependent_edges),
+            "kernel_residual": self.kernel_residual,
+        }
+
+
+# --------------------------------------------------------------------------- diagnosis
+def _edges_phrase(formation: Formation, idxs: Sequence[int]) -> str:
+    es = [formation.edges[k] for k in idxs]
+    dist = [formation.edge_key(e) for e in es if e.kind == DISTANCE]
+    bear = [formation.edge_key(e) for e in es if e.kind == BEARING]
+    if dist and bear:
+        d = ("distance edge " if len(dist) == 1 else "distance edges ") + " and ".join(dist)
+        b = ("bearing edge " if len(bear) == 1 else "bearing edges ") + " and ".join(bear)
+        verb = "is" if len(dist) == 1 else "are"
+        if len(dist) == 1 and len(bear) == 1:
+            return f"{d} and {b} are perpendicular"
+        return f"{d} {verb} perpendicular to {b}"
+    names = dist or bear
+    kind = "distance" if dist else "bearing"
+    return f"{kind} edges {' and '.join(names)} lie along one line"
+
+
+def _local_block(
+    formation: Formation, vrow: np.ndarray, edges: Sequence[int], i: int
+) -> np.ndarray:
+    """Rows of ``edges`` restricted to the two columns of agent ``i``."""
+    return np.array([-vrow[k] if formation.edges[k].tail == i else vrow[k] for k in edges])
+
+
+def _block_null(block: np.ndarray, tol: float) -> np.ndarray | None:
+    """Unit null direction of an ``r x 2`` block of rank < 2 (relative tol), else None.
+
+    The sign is fixed by :func:`_signed`.
+    """
+    _, s, vt = np.linalg.svd(block)
+    if s.size < 2 or s[1] <= tol * s[0]:
+        return _signed(vt[-1] / np.linalg.norm(vt[-1]))
+    return None
+
+
+def _signed(v: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
+    """``v`` or ``-v``: the first entry of ``ref`` (default ``v``) above half its max made positive.
+
+    A deterministic sign that ignores rounding noise between equal-size entries.
+    """
+    r = v if ref is None else ref
+    a = np.abs(r)
+    if a.size == 0 or a.max() == 0:
+        return v
+    k = int(np.flatnonzero(a > 0.5 * a.max())[0])
+    return -v if r[k] < 0 else v
+
+
+def local_degeneracies(
+    formation: Formation, positions: np.ndarray | None = None, *, rank_tol: float = RANK_TOL
+) -> tuple[DegenerateAgent, ...]:
+    """Agents whose own constraint rows are parallel at this shape (a cheap local diagnosis).
+
+    For each agent ``i``, the rows of its out-edges (``scope="own"``) and of
+    all its edges (``scope="incident"``), restricted to ``i``'s two columns,
+    are tested for rank < 2 (``s_2 <= rank_tol * s_1``) when there are at least
+    two of them.  Parallel rows come from two distance (or two bearing) edges
+    along one line, or a distance edge perpendicular to a bearing edge.  An
+    ``incident`` degeneracy is reported instead of an ``own`` one on the same
+    edges.  Cost ``O(m)``.
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation(
+    ...     [("A", "distance", (0, 0)), ("B", "bearing", (2, 0)), ("C", "distance", (1, 0))],
+    ...     [("A", "B"), ("B", "A"), ("C", "A"), ("C", "B")])
+    >>> print(local_degeneracies(f)[0].message)
+    C: distance edges C->A and C->B lie along one line at the target shape, so their rows \
+are parallel: C can move along (0.00, 1.00) without changing any constraint
+    """
+    p = _positions(formation, positions)
+    _, _, vrow = _edge_rows(formation, p)
+    out: list[list[int]] = [[] for _ in range(formation.n)]
+    inc: list[list[int]] = [[] for _ in range(formation.n)]
+    for k, e in enumerate(formation.edges):
+        out[e.tail].append(k)
+        inc[e.tail].append(k)
+        if e.head != e.tail:
+            inc[e.head].append(k)
+    pure = formation.formation_class in (DISTANCE_ONLY, BEARING_ONLY)
+    found: list[DegenerateAgent] = []
+    for i in range(formation.n):
+        name = formation.agents[i].id
+        for scope, edges in (("incident", inc[i]), ("own", out[i])):
+            if len(edges) < 2 or (scope == "incident" and pure and formation.n <= 2):
+                continue  # (two agents of a pure class: moving one alone is a rotation/scaling)
+            if scope == "own" and edges == inc[i] and found and found[-1].agent == i:
+                continue  # already reported as incident on the same edges
+            null = _block_null(_local_block(formation, vrow, edges, i), rank_tol)
+            if null is None:
+                continue
+            consequence = (
+                f"{name} can move along {_fmt(null)} without changing any constraint"
+                if scope == "incident"
+                else f"{name} cannot fix its position along {_fmt(null)} from its own measurements"
+            )
+            found.append(
+                DegenerateAgent(
+                    agent=i,
+                    edges=tuple(edges),
+                    scope=scope,  # type: ignore[arg-type]
+                    direction=(float(null[0]), float(null[1])),
+                    message=f"{name}: {_edges_phrase(formation, edges)} at the target shape, "
+                    f"so their rows are parallel: {consequence}",
+                )
+            )
+    return tuple(found)
+
+
+def describe_motion(
+    formation: Formation,
+    positions: np.ndarray | None,
+    vector: np.ndarray,
+    *,
+    motion_tol: float = MOTION_TOL,
+    max_candidates: int = 64,
+) -> Motion:
+    """Describe an infinitesimal motion in words, modulo trivial motions.
+
+    Adds to ``vector`` the trivial motion that keeps the most agents still,
+    found among candidates: for a heterogeneous formation the translation
+    that fixes agent ``a``; for a pure one the translation fixing ``a`` plus
+    the rotation (distance-only) or scaling (bearing-only) about ``p_a`` that
+    also fixes neighbour ``b`` along the line ``ab``; for up to
+    ``max_candidates`` agents ``a`` (evenly spread over the spec order) and
+    the first three neighbours ``b`` of each.  Agents whose speed exceeds
+    ``motion_tol`` times the fastest one are "moving".
+
+    Parameters
+    ----------
+    formation : Formation
+    positions : (n, 2) array or None
+    vector : (2n,) array
+        A kernel vector of the rigidity matrix.
+    motion_tol : float
+        Relative speed below which an agent counts as fixed (default 1e-6).
+    max_candidates : int
+        Anchor agents tried (cost ``O(max_candidates * n)``).
+    """
+    p = _positions(formation, positions)
+    n = formation.n
+    u = np.asarray(vector, dtype=float).ravel()
+    V = u.reshape(n, 2)
+    cls = formation.formation_class
+    nbrs: list[list[int]] = [[] for _ in range(n)]
+    for e in formation.edges:
+        if e.head != e.tail:
+            nbrs[e.tail].append(e.head)
+            nbrs[e.head].append(e.tail)
+    anchors = range(n) if n <= max_candidates else np.linspace(0, n - 1, max_candidates).astype(int)
+
+    def score(W: np.ndarray) -> tuple[int, float]:
+        speed = np.hypot(W[:, 0], W[:, 1])
+        top = speed.max()
+        if top == 0:
+            return (n, 0.0)
+        return (int(np.sum(speed <= motion_tol * top)), -float(speed.sum() / top))
+
+    best_W, best = V, score(V)
+    for a in anchors:
+        a = int(a)
+        base = V - V[a]
+        trials = [base]
+        if cls in (DISTANCE_ONLY, BEARING_ONLY):
+            trials = []
+            for b in dict.fromkeys(nbrs[a]).keys():
+                d = p[b] - p[a]
+                dd = float(d @ d)
+                if dd == 0:
+                    continue
+                shape = (p - p[a]) @ _J.T if cls == DISTANCE_ONLY else p - p[a]
+                coef = float(shape[b] @ base[b]) / dd
+                trials.append(base - coef * shape)
+                if len(trials) == 3:
+                    break
+            trials = trials or [base]
+        for W in trials:
+            sc = score(W)
+            if sc > best:
+                best_W, best = W, sc
+    W = best_W
+    speed = np.hypot(W[:, 0], W[:, 1])
+    top = float(speed.max()) if n else 0.0
+    if top > 0:
+        W = W / top
+        speed = speed / top
+    moving = tuple(int(i) for i in np.flatnonzero(speed > motion_tol))
+    if moving:
+        W = _signed(W, W[moving[0]])
+    fixed = tuple(int(i) for i in np.flatnonzero(speed <= motion_tol))
+    ids = formation.ids
+    if len(moving) == 1:
+        what = f"{ids[moving[0]]} can move along {_fmt(W[moving[0]])}"
+    else:
+        parts = [f"{ids[i]} {_fmt(W[i])}" for i in moving[:8]]
+        if len(moving) > 8:
+            parts.append(f"{len(moving) - 8} more")
+        what = ", ".join(parts) + " can move together"
+    text = (
+        f"{what} relative to {_id_list(formation, fixed)}" if fixed else f"all agents move: {what}"
+    )
+    return Motion(
+        vector=tuple(float(x) for x in u),
+        velocities=tuple((float(x), float(y)) for x, y in W),
+        moving=moving,
+        fixed=fixed,
+        description=text,
+    )
+
+
+# --------------------------------------------------------------------------- construction
+def construction_rank(
+    formation: Formation,
+    positions: np.ndarray | None,
+    order: Sequence[int],
+    *,
+    rank_tol: float = RANK_TOL,
+) -> ConstructionRank:
+    """Rank of the rigidity matrix from a construction order, without a dense factorization.
+
+    Parameters
+    ----------
+    formation : Formation
+    positions : (n, 2) array or None
+    order : sequence of int
+        All agents, each once.  Agent ``order[k]`` (``k >= 1``) must share
+        exactly two edges (either direction, either kind) with the agents
+        before it, except ``order[1]`` of a pure formation, which shares one.
+        So ``m == required_rank``: this is a certificate for minimally rigid
+        (e.g. Henneberg 0-extension / merge-order) formations.
+    rank_tol : float
+        A step's 2x2 block ``D_k`` is singular iff ``s_2 <= rank_tol * s_1``.
+
+    Returns
+    -------
+    ConstructionRank
+
+    Raises
+    ------
+    ConstructionOrderError
+        ``order`` is not a permutation or a step does not share the required
+        number of edges.
+
+    Notes
+    -----
+    Order the rows by the step of the later endpoint and the columns by
+    ``order``.  Rows of step ``k`` touch only agents ``order[0..k]``, so ``R``
+    is block lower triangular with diagonal blocks ``D_k`` = the step's rows
+    restricted to the columns of ``order[k]``.
+
+    *Theorem.* ``rank R = required_rank`` iff every 2x2 ``D_k`` is nonsingular
+    (``D_1`` of a pure formation is a unit row, never zero).
+
+    *Proof.* Solve ``R dp = 0`` step by step.  ``dp_{order[0]}`` is free (2
+    parameters); a pure formation's ``D_1`` leaves one more free parameter.
+    For a nonsingular ``D_k``, ``dp_{order[k]}`` is determined by the earlier
+    ones.  Hence if all ``D_k`` are nonsingular the kernel has dimension at
+    most ``t`` = the number of trivial motions, which it contains, so
+    ``rank R = 2n - t = required_rank``.  Conversely, let ``D_k`` be the
+    *last* singular block and ``w`` its null vector: ``dp = w`` at
+    ``order[k]``, 0 at earlier agents, and later agents solved through their
+    nonsingular blocks, is a kernel vector vanishing on ``order[0]`` and
+    ``order[1]``; no trivial motion other than 0 does that (translations,
+    rotation and scaling about ``p_{order[0]}`` all move ``p_{order[1]}`` when
+    ``p_{order[1]} != p_{order[0]}``), so the kernel exceeds the trivial
+    motions. QED.
+
+    The exact rank with singular blocks is computed by the same forward
+    substitution: each singular block adds a free parameter (its null
+    direction) and a compatibility condition (its left null vector applied to
+    the right-hand side); ``dim ker R`` = parameters minus the rank of the
+    conditions.  Cost ``O(m + n p)`` with ``p`` = parameters (2 or 3 plus the
+    number of singular blocks).  The substitution multiplies by ``D_k^{-1}``,
+    so errors grow with ``1 / min_block_ratio``.
+
+    Measured: 0.03 s for 1,000 agents, 0.3 s for 10,000 (Python 3.11, numpy 2.4).
+    """
+    p = _positions(formation, positions)
+    n = formation.n
+    order = tuple(int(v) for v in order)
+    if sorted(order) != list(range(n)):
+        raise ConstructionOrderError("order must list every agent exactly once")
+    step = [0] * n
+    for k, v in enumerate(order):
+        step[v] = k
+    cls = formation.formation_class
+    pure = cls in (DISTANCE_ONLY, BEARING_ONLY)
+    rows_of: list[list[int]] = [[] for _ in range(n)]
+    for idx, e in enumerate(formation.edges):
+        if e.tail == e.head:
+            raise ConstructionOrderError(f"edge {formation.edge_key(e)} is a loop")
+        rows_of[order[max(step[e.tail], step[e.head])]].append(idx)
+    for k, v in enumerate(order[1:], start=1):
+        need = 1 if (pure and k == 1) else 2
+        if len(rows_of[v]) != need:
+            raise ConstructionOrderError(
+                f"agent {formation.agents[v].id} (step {k} of the order) shares "
+                f"{len(rows_of[v])} edges with earlier agents; the construction order needs {need}"
+            )
+    _, _, vrow = _edge_rows(formation, p)
+
+    def coeff(idx: int, agent: int) -> np.ndarray:
+        e = formation.edges[idx]
+        return -vrow[idx] if e.tail == agent else vrow[idx]
+
+    # pass 1: classify blocks
+    blocks: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    singular: list[int] = []
+    min_ratio = np.inf
+    for v in order[1:]:
+        D = np.array([coeff(idx, v) for idx in rows_of[v]])
+        U, s, Vt = np.linalg.svd(D)
+        blocks[v] = (U, s, Vt)
+        if D.shape[0] == 2:
+            ratio = s[1] / s[0]
+            min_ratio = min(min_ratio, ratio)
+            if ratio <= rank_tol:
+                singular.append(v)
+    n_params = 2 + (1 if pure and n >= 2 else 0) + len(singular)
+    A = np.zeros((n, 2, n_params))  # dp_v = A[v] @ theta
+    conditions: list[np.ndarray] = []
+    if n:
+        A[order[0]] = np.eye(2, n_params)
+    nxt = 2
+    for v in order[1:]:
+        rhs = np.zeros((len(rows_of[v]), n_params))  # D dp_v = rhs @ theta
+        for r, idx in enumerate(rows_of[v]):
+            e = formation.edges[idx]
+            other = e.head if e.tail == v else e.tail
+            rhs[r] = -coeff(idx, other) @ A[other]
+        U, s, Vt = blocks[v]
+        if len(rows_of[v]) == 1 or v in singular:
+            # minimum-norm particular solution plus a free multiple of the null direction
+            A[v] = np.outer(Vt[0], U[:, 0] @ rhs / s[0])
+            A[v][:, nxt] += Vt[1]
+            nxt += 1
+            if len(rows_of[v]) == 2:
+                conditions.append(U[:, 1] @ rhs)
+        else:
+            A[v] = Vt.T @ ((U.T @ rhs) / s[:, None])
+    if conditions:
+        C = np.array(conditions)
+        _, sc, vct = np.linalg.svd(C)
+        rc = int(np.sum(sc > rank_tol * max(sc[0], 1.0))) if sc.size else 0
+        theta = vct[rc:].T
+    else:
+        theta = np.eye(n_params)
+    K = A.reshape(2 * n, n_params) @ theta
+    K = _orthonormal_columns(K, 1e-10)
+    rank = 2 * n - K.shape[1]
+    req = formation.required_rank
+    return ConstructionRank(
+        order=order,
+        rank=rank,
+        required_rank=req,
+        rigid=rank == req,
+        singular_steps=tuple(singular),
+        min_block_ratio=float(min_ratio),
+        kernel=K,
+    )
+
+
+# --------------------------------------------------------------------------- verdict
+def _nontrivial(K: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the part of span(K) orthogonal to span(T) (T inside span(K))."""
+    if K.shape[1] == 0:
+        return K
+    Kp = K - T @ (T.T @ K)
+    U, s, _ = np.linalg.svd(Kp, full_matrices=False)
+    return U[:, s > 0.5]
+
+
+def _shape_dependent(R: np.ndarray, tol: float, block: int = 64) -> list[int]:
+    """Greedy pass over the rows in order: indices of rows in the span of earlier rows.
+
+    Block Gram-Schmidt with re-orthogonalization; ``tol`` is an absolute
+    distance to the span (rows have norm ``sqrt(2)``).  Cost ``O(m r n)`` flops.
+    """
+    m, N = R.shape
+    Q = np.zeros((N, 0))
+    dependent: list[int] = []
+    for start in range(0, m, block):
+        B = R[start : start + block].copy()
+        for _ in range(2):
+            B -= (B @ Q) @ Q.T
+        new: list[np.ndarray] = []
+        for r in range(B.shape[0]):
+            x = B[r]
+            for _ in range(2):
+                for q in new:
+                    x = x - (q @ x) * q
+            nx = float(np.linalg.norm(x))
+            if nx <= tol:
+                dependent.append(start + r)
+            else:
+                new.append(x / nx)
+        if new:
+            Q = np.hstack([Q, np.array(new).T])
+    return dependent
+
+
+def infinitesimal_rigidity(
+    formation: Formation,
+    positions: np.ndarray | None = None,
+    *,
+    rank_tol: float = RANK_TOL,
+    motion_tol: float = MOTION_TOL,
+    method: Literal["auto", "svd", "construction"] = "auto",
+    order: Sequence[int] | None = None,
+    max_dense_agents: int = MAX_DENSE_AGENTS,
+) -> InfinitesimalRigidity:
+    """Is the formation infinitesimally rigid at ``positions``?  With motions and diagnosis.
+
+    Parameters
+    ----------
+    formation : Formation
+    positions : (n, 2) array, optional
+        The shape; the spec's sketch positions when omitted.
+    rank_tol : float
+        Relative rank tolerance (default 1e-9): singular value ``s_i`` counts
+        iff ``s_i > rank_tol * s_max``.  Every row has norm ``sqrt(2)``, so
+        ``sqrt(2) <= s_max <= sqrt(2 * max degree)``.
+    motion_tol : float
+        Relative speed below which an agent is "fixed" in motion descriptions.
+    method : {"auto", "svd", "construction"}
+        ``"svd"``: dense singular values of the ``m x 2n`` matrix, ``O(m n^2)``
+        time and ``O(m n)`` memory.  ``"construction"``: :func:`construction_rank`
+        with ``order`` (minimally rigid formations given by 0-extensions);
+        ``O(m)``.  ``"auto"``: ``"svd"`` up to ``max_dense_agents`` agents, else
+        ``"construction"``.
+    order : sequence of int, optional
+        Construction order for ``method="construction"``.
+    max_dense_agents : int
+        Largest ``n`` for which ``"auto"`` uses the SVD (default 2500).
+
+    Returns
+    -------
+    InfinitesimalRigidity
+
+    Raises
+    ------
+    ShapeError
+        Bad positions, a zero-length edge, or ``n > max_dense_agents`` with no
+        ``order`` under ``method="auto"``.
+
+    Notes
+    -----
+    The SVD verdict recomputes nothing from the generic count, which is
+    reported alongside (``generic_rank``) for comparison: ``rank <
+    generic_rank`` means the shape is degenerate (non-generic).  The motions
+    come from the full SVD's right singular vectors (only computed when the
+    shape is not rigid) with the trivial motions projected out.
+
+    Measured (Python 3.11, numpy 2.4, 2 cores): 1,000-agent minimally rigid
+    heterogeneous formation, ``"svd"`` 0.6 s (rigid; 2.5 s if not rigid, for
+    the full SVD), ``"construction"`` 0.05 s.
+
+    Examples
+    --------
+    >>> from hetform.model import make_formation
+    >>> f = make_formation([("A", "distance", (0, 0)), ("B", "bearing", (1, 0)),
+    ...                     ("C", "bearing", (0, 1))],
+    ...                    [("A", "B"), ("B", "A"), ("C", "A")])
+    >>> r = infinitesimal_rigidity(f)
+    >>> r.rigid, r.rank, r.required_rank
+    (False, 3, 4)
+    >>> print(r.motions[0].description)
+    C can move along (0.00, 1.00) relative to A, B
+    """
+    p = _positions(formation, positions)
+    n = formation.n
+    gen = generic_rigidity(formation)
+    req = gen.required_rank
+    if method == "auto":
+        method = "svd" if n <= max_dense_agents else "construction"
+        if method == "construction" and order is None:
+            raise ShapeError(
+                f"{n} agents is above the dense limit of {max_dense_agents} agents: pass a "
+                "construction order (order=...) or raise max_dense_agents (SVD cost O(m n^2))"
+            )
+    if method not in ("svd", "construction"):
+        raise ValueError(f"method must be 'auto', 'svd' or 'construction', got {method!r}")
+    degenerate = list(local_degeneracies(formation, p, rank_tol=rank_tol))
+    T = trivial_motions(formation, p)
+    R = None
+    singular_values: tuple[float, ...] = ()
+    sigma_max = smallest_nonzero = largest_zero = gap = None
+    shape_dependent: tuple[int, ...] = ()
+    if method == "svd":
+        R = rigidity_matrix(formation, p)
+        Vt = None
+        if not min(R.shape):
+            s = np.zeros(0)
+        elif gen.rank < req:
+            # certainly not rigid (rank <= generic rank): one full SVD gives s and the kernel
+            _, s, Vt = np.linalg.svd(R, full_matrices=True)
+        else:
+            s = np.linalg.svd(R, compute_uv=False)
+        sigma_max = float(s[0]) if s.size else 0.0
+        rank = int(np.sum(s > rank_tol * sigma_max)) if s.size else 0
+        singular_values = tuple(float(x) for x in s)
+        smallest_nonzero = float(s[rank - 1]) if rank else 0.0
+        largest_zero = float(s[rank]) if rank < s.size else 0.0
+        gap = smallest_nonzero / largest_zero if largest_zero > 0 else float("inf")
+        if rank < req:
+            if Vt is None:
+                _, _, Vt = np.linalg.svd(R, full_matrices=True)
+            K = Vt[rank:].T
+        else:
+            K = np.zeros((2 * n, 0))
+        if rank < gen.rank:
+            dep = _shape_dependent(R, rank_tol * max(sigma_max, 1.0))
+            redundant = set(gen.redundant)
+            shape_dependent = tuple(k for k in dep if k not in redundant)
+    else:
+        if order is None:
+            raise ShapeError("method='construction' needs a construction order (order=...)")
+        cr = construction_rank(formation, p, order, rank_tol=rank_tol)
+        rank, K = cr.rank, cr.kernel
+        seen = {(d.agent, d.edges) for d in degenerate}
+        for v in cr.singular_steps:
+            d = _construction_degeneracy(formation, p, cr.order, v, rank_tol)
+            if (d.agent, d.edges) not in seen:
+                degenerate.append(d)
+    N = _nontrivial(K, T) if rank < req else np.zeros((2 * n, 0))
+    motions = tuple(
+        describe_motion(formation, p, N[:, c], motion_tol=motion_tol) for c in range(N.shape[1])
+    )
+    check = np.hstack([T, N])
+    if R is not None:
+        residual = float(np.abs(R @ check).max()) if check.size and R.size else 0.0
+    else:
+        residual = _sparse_residual(formation, p, check)
+    return InfinitesimalRigidity(
+        formation_class=formation.formation_class,
+        rank=rank,
+        required_rank=req,
+        generic_rank=gen.rank,
+        rigid=rank == req,
+        method=method,
+        rank_tol=rank_tol,
+        singular_values=singular_values,
+        sigma_max=sigma_max,
+        smallest_nonzero=smallest_nonzero,
+        largest_zero=largest_zero,
+        gap=gap,
+        motions=motions,
+        degenerate_agents=tuple(degenerate),
+        shape_dependent_edges=shape_dependent,
+        kernel_residual=residual,
+    )
+
+
+def _sparse_residual(formation: Formation, p: np.ndarray, X: np.ndarray) -> float:
+    """``max |R X|`` without forming R (one row per edge, ``O(m)`` per column)."""
+    if formation.m == 0 or X.size == 0:
+        return 0.0
+    tails, heads, v = _edge_rows(formation, p)
+    Xr = X.reshape(formation.n, 2, -1)
+    dz = Xr[heads] - Xr[tails]  # (m, 2, c)
+    return float(np.abs(np.einsum("mk,mkc->mc", v, dz)).max())
+
+
+def _construction_degeneracy(
+    formation: Formation, p: np.ndarray, order: Sequence[int], v: int, rank_tol: float
+) -> DegenerateAgent:
+    pos = {a: k for k, a in enumerate(order)}
+    edges = tuple(
+        k
+        for k, e in enumerate(formation.edges)
+        if v in (e.tail, e.head) and pos[e.head if e.tail == v else e.tail] < pos[v]
+    )
+    _, _, vrow = _edge_rows(formation, p)
+    null = _block_null(_local_block(formation, vrow, edges, v), rank_tol)
+    null = np.array([1.0, 0.0]) if null is None else null
+    name = formation.agents[v].id
+    return DegenerateAgent(
+        agent=v,
+        edges=edges,
+        scope="construction",
+        direction=(float(null[0]), float(null[1])),
+        message=f"{name}: {_edges_phrase(formation, edges)} at the target shape, so their rows "
+        f"are parallel: {name} is not fixed along {_fmt(null)} by its edges to the agents "
+        "before it in the construction order",
+    )

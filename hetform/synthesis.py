@@ -1,0 +1,910 @@
+"""Gain synthesis per merge step: exact stabilizing gain sets, the paper's Lemma 4, margins.
+
+The closed loop's Jacobian is linear in the gains, ``J = sum_e k_e J_e``
+(:func:`hetform.dynamics.edge_blocks` with unit gains gives each ``J_e``).  At
+a merge step the earlier gains are fixed and the step's new edges share one
+gain ``k`` (the paper's ``k_l = k_{l+1}``), so the merged formation's reduced
+matrix is the pencil ``A(k) = A0 + k A1`` and its spectral abscissa
+``alpha(k)`` is a continuous function of one variable.  The set of
+stabilizing ``k`` is ``{k : alpha(k) < -eps}``: hetform finds its boundaries by
+root-finding (Brent's method) on ``alpha``, bracketed by a log-spaced grid and,
+for blocks of at most :data:`KRON_LIMIT` coordinates, by the exact algebraic
+crossing points (real crossings ``det(A0 + r I + k A1) = 0``; complex ones
+where ``(A0 + r I) (+) (A0 + r I) + k (A1 (+) A1)`` is singular, ``(+)`` the
+Kronecker sum), so no interval is lost between grid points.
+
+Structure: the Jacobian is block triangular over the strongly connected
+components (SCCs) of the sensing digraph (agent ``i`` depends only on the
+agents it measures), so its spectrum is the union of the diagonal blocks'
+spectra.  A step only changes the blocks of the agents whose rows change
+(the joining agent and the tails of new edges); the others' spectral
+abscissae are reused.  The trivial zero eigenvalues sit in the sink block
+(the component that measures nobody outside itself); it alone is reduced by
+the trivial motions.  A unilateral step adds the joining agent's own 2x2
+block ``-k sum_e w_e M_e`` and nothing else, which is stable for every
+``k > 0`` when the block is nonsingular (the paper's Proposition 3).
+
+Complexity per step: O(b^3) per evaluation of ``alpha`` for the changed
+blocks of total size ``b``, about :data:`GRID_POINTS` + 40 evaluations, plus
+O(b^6) once for the Kronecker-sum pencil when ``b <= KRON_LIMIT``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+import scipy.linalg
+from scipy.optimize import brentq, minimize, minimize_scalar
+
+from hetform.dynamics import Stability, edge_blocks, lyapunov_certificate, stability
+from hetform.model import (
+    BEARING_ONLY,
+    DISTANCE_ONLY,
+    Finding,
+    Formation,
+    classify_edges,
+)
+from hetform.structure import MergeResult, MergeStep
+
+#: Default gain search range ``[lo, hi]`` (spec ``design.gain_range`` or ``--gain-range`` override).
+SEARCH_RANGE = (1e-3, 1e3)
+#: Log-spaced grid points over the search range that bracket the roots.
+GRID_POINTS = 64
+#: Relative precision to which every interval end is refined (``brentq`` ``rtol``).
+ROOT_RTOL = 1e-12
+#: Blocks up to this many coordinates also get the exact algebraic crossing points.
+KRON_LIMIT = 24
+#: Stability threshold: ``alpha(k) < -STABILITY_RTOL * |A(k)|_inf`` counts as stable.
+STABILITY_RTOL = 1e-9
+#: The default gain rule keeps a chosen gain at least this factor inside a finite
+#: end of its stabilizing interval (``k >= SAFETY * low`` and ``k <= high / SAFETY``).
+SAFETY = 1.5
+#: Degenerate new-agent block: ``|sin|`` of the angle between the joining agent's two
+#: constraint directions below this.
+DEGENERATE_SIN = 1e-6
+#: Lemma 4 is evaluated (dense, on the whole merged formation) up to this many agents.
+PAPER_LIMIT = 120
+#: Margins are computed per edge up to this many edges, per step group above.
+MARGIN_EDGE_LIMIT = 400
+
+
+# ------------------------------------------------------------------ results
+@dataclass(frozen=True)
+class Interval:
+    """``low < k < high``; None means no boundary inside the search range on that side."""
+
+    low: float | None
+    high: float | None
+
+    def contains(self, k: float) -> bool:
+        return (self.low is None or k > self.low) and (self.high is None or k < self.high)
+
+    def to_dict(self) -> dict[str, float | None]:
+        return {"low": self.low, "high": self.high}
+
+
+@dataclass(frozen=True)
+class PaperCondition:
+    """The paper's Lemma 4 evaluated on the actual blocks of one merge step.
+
+    Coordinates (the paper's): positions of the old agents relative to the
+    anchor ``a`` (``x``), then the joining agent's, ``y = p_v - p_a``.  In them
+    the merged linearization is ``[[-A, B], [C, -D]]``.  Lemma 4's hypothesis:
+    ``A + A^T`` and ``D_s = (D + D^T)/2`` positive definite.  Its condition:
+    ``2 lambda_min(A + A^T) > |B + C^T|_2^2 lambda_max(D_s^{-1})`` (the paper
+    writes ``lambda_max(B + C)``; the spectral norm is what the proof needs).
+    ``intervals`` are the ``k`` in the search range it certifies; ``bound``
+    their infimum.
+    """
+
+    applicable: bool
+    reason: str
+    anchor: str | None
+    intervals: tuple[Interval, ...] = ()
+    bound: float | None = None
+    lhs: float | None = None  # 2 lambda_min(A + A^T) at the chosen gain
+    rhs: float | None = None  # |B + C^T|^2 lambda_max(D_s^-1) at the chosen gain
+    quoted: float | None = None  # the number the paper itself prints, when known
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "applicable": self.applicable,
+            "reason": self.reason,
+            "anchor": self.anchor,
+            "intervals": [i.to_dict() for i in self.intervals],
+            "bound": self.bound,
+            "lhs_at_gain": self.lhs,
+            "rhs_at_gain": self.rhs,
+            "quoted": self.quoted,
+        }
+
+
+@dataclass(frozen=True)
+class StepGains:
+    """Synthesis result of one merge step (see :func:`synthesize`)."""
+
+    index: int
+    agents: tuple[int, ...]
+    case: str
+    edges: tuple[int, ...]
+    free_edges: tuple[int, ...]
+    weights: tuple[float, ...]
+    stabilizing_intervals: tuple[Interval, ...]
+    exact_min_gain: float | None
+    #: ``boundary``: k* is the low end of the first stabilizing interval; ``zero``: stable
+    #: at the bottom of the range and, to first order, as k -> 0+ (k* = 0); ``below-range``:
+    #: stable at the bottom of the range, smaller k undecided; ``none``: no stabilizing k in
+    #: the range; ``fixed``: the step adds no edge.
+    min_gain_status: str
+    paper: PaperCondition
+    gain: float | None
+    gain_source: str  # spec | default | min-rate | maximize | none | fixed
+    spectral_abscissa: float | None
+    certified: bool
+    block_size: int
+    min_rate_gain: float | None = None
+    best_rate: float | None = None
+    best_rate_gain: float | None = None
+    notes: tuple[str, ...] = ()
+
+    @property
+    def rate(self) -> float | None:
+        return None if self.spectral_abscissa is None else -self.spectral_abscissa
+
+
+@dataclass(frozen=True)
+class Margin:
+    """Interval of one gain keeping the final formation stable, the others fixed."""
+
+    edges: tuple[int, ...]
+    value: float
+    final: Interval
+    at_step: Interval | None
+    critical_later: bool
+
+
+@dataclass(frozen=True)
+class GainsResult:
+    """Everything ``hetform gains`` reports."""
+
+    steps: tuple[StepGains, ...]
+    gains: tuple[float | None, ...]
+    final: Stability | None
+    margins: tuple[Margin, ...]
+    search_range: tuple[float, float]
+    min_rate: float | None
+    findings: tuple[Finding, ...] = ()
+    maximize: dict[str, object] | None = None
+    spec_rate: float | None = None
+    tolerances: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def certified(self) -> bool:
+        return (self.final is not None and self.final.certified
+                and all(s.certified for s in self.steps))
+
+
+# ----------------------------------------------------------- linear algebra
+def _alpha(A: np.ndarray) -> float:
+    """Spectral abscissa of a square matrix (-inf for an empty one)."""
+    if A.size == 0:
+        return -math.inf
+    return float(np.max(np.linalg.eigvals(A).real))
+
+
+def _eps(A: np.ndarray) -> float:
+    return STABILITY_RTOL * max(float(np.abs(A).sum(axis=1).max()) if A.size else 0.0, 1e-300)
+
+
+def _kron_sum(A: np.ndarray) -> np.ndarray:
+    n = A.shape[0]
+    eye = np.eye(n)
+    return np.kron(A, eye) + np.kron(eye, A)
+
+
+def _algebraic_crossings(A0: np.ndarray, A1: np.ndarray, r: float,
+                         lo: float, hi: float) -> list[float]:
+    """Gains in (lo, hi) where an eigenvalue of ``A0 + k A1`` may cross ``Re = -r``."""
+    n = A0.shape[0]
+    if n == 0 or n > KRON_LIMIT or not np.any(A1):
+        return []
+    S0 = A0 + r * np.eye(n)
+    out: list[float] = []
+    for P0, P1 in ((S0, A1), (_kron_sum(S0), _kron_sum(A1))):
+        with np.errstate(all="ignore"):
+            w = scipy.linalg.eigvals(P0, -P1)
+        for x in w:
+            if np.isfinite(x) and abs(x.imag) <= 1e-8 * max(1.0, abs(x.real)):
+                k = float(x.real)
+                if lo < k < hi:
+                    out.append(k)
+    return out
+
+
+# ------------------------------------------------------------- step system
+@dataclass
+class _Block:
+    agents: list[int]  # local agent indices (into the step's agent list)
+    A0: np.ndarray
+    A1: np.ndarray
+    sink: bool
+
+
+class _System:
+    """``A(k) = A0 + k A1`` of a (sub-)formation, split into SCC blocks.
+
+    ``fixed`` (global edge index -> gain) and ``free`` (global edge index ->
+    weight) together cover every edge among ``agents``.  Blocks whose rows
+    depend on ``k`` (they contain the tail of a free edge) are kept as pencils;
+    the others contribute the constant ``alpha_const``.  ``cache`` maps a
+    block's agent set to ``(alpha, certified)`` from earlier steps; blocks
+    containing an agent of ``dirty`` (whose rows changed) are never taken from
+    it.  With ``certify`` a constant block counts as certified only when a
+    Lyapunov certificate of it passes its independent re-check.
+    """
+
+    def __init__(self, formation: Formation, target: np.ndarray, agents: list[int],
+                 fixed: dict[int, float], free: dict[int, float], unit_blocks: np.ndarray,
+                 cache: dict[frozenset[int], tuple[float, bool]] | None = None,
+                 dirty: frozenset[int] = frozenset(), certify: bool = False):
+        loc = {a: i for i, a in enumerate(agents)}
+        self.agents = agents
+        edges = [k for k, e in enumerate(formation.edges) if e.tail in loc and e.head in loc]
+        self.cls = classify_edges(formation.edges[k].kind for k in edges)
+        g = nx.DiGraph()
+        g.add_nodes_from(range(len(agents)))
+        for k in edges:
+            e = formation.edges[k]
+            g.add_edge(loc[e.tail], loc[e.head])
+        comps = [sorted(c) for c in nx.strongly_connected_components(g)]
+        comp_of = {a: ci for ci, c in enumerate(comps) for a in c}
+        sinks = [ci for ci, c in enumerate(comps)
+                 if all(comp_of[h] == ci for a in c for h in g.successors(a))]
+        # one sink carries the trivial motions (a rigid formation has exactly one)
+        main_sink = max(sinks, key=lambda ci: (len(comps[ci]), -ci)) if sinks else -1
+        changing = {loc[formation.edges[k].tail] for k in free}
+        rows_of: dict[int, list[int]] = {}
+        for k in edges:
+            rows_of.setdefault(loc[formation.edges[k].tail], []).append(k)
+        self.blocks: list[_Block] = []
+        self.alpha_const = -math.inf
+        self.const_ok = True
+        self.n_sinks = len(sinks)
+        pos = target[agents]
+        for ci, c in enumerate(comps):
+            key = frozenset(agents[a] for a in c)
+            k_dep = bool(set(c) & changing)
+            if not k_dep and cache is not None and key in cache and not (key & dirty):
+                a, ok = cache[key]
+                self.alpha_const = max(self.alpha_const, a)
+                self.const_ok &= ok
+                continue
+            where = {a: i for i, a in enumerate(c)}
+            A0 = np.zeros((2 * len(c), 2 * len(c)))
+            A1 = np.zeros_like(A0)
+            for ti in c:
+                r = 2 * where[ti]
+                for k in rows_of.get(ti, []):
+                    e = formation.edges[k]
+                    w, mat = (free[k], A1) if k in free else (fixed[k], A0)
+                    M = w * unit_blocks[k]
+                    mat[r:r + 2, r:r + 2] -= M
+                    hj = where.get(loc[e.head])
+                    if hj is not None:
+                        mat[r:r + 2, 2 * hj:2 * hj + 2] += M
+            if ci == main_sink:
+                Q = self._complement(pos[c], self.cls)
+                A0, A1 = Q.T @ A0 @ Q, Q.T @ A1 @ Q
+            if k_dep:
+                self.blocks.append(_Block(list(c), A0, A1, ci == main_sink))
+                continue
+            a = _alpha(A0)
+            ok = a < -_eps(A0) if A0.size else True
+            if ok and certify and A0.size:
+                ok = bool(lyapunov_certificate(A0).valid)
+            if cache is not None:
+                cache[key] = (a, ok)
+            self.alpha_const = max(self.alpha_const, a)
+            self.const_ok &= ok
+
+    @staticmethod
+    def _complement(p: np.ndarray, cls: str) -> np.ndarray:
+        n = len(p)
+        cols = [np.tile([1.0, 0.0], n), np.tile([0.0, 1.0], n)]
+        c = p - p.mean(axis=0)
+        if cls == DISTANCE_ONLY:
+            cols.append(np.column_stack([-c[:, 1], c[:, 0]]).ravel())
+        elif cls == BEARING_ONLY:
+            cols.append(c.ravel())
+        T = np.column_stack(cols)
+        t = np.linalg.matrix_rank(T)
+        full, _ = np.linalg.qr(T, mode="complete")
+        return full[:, t:]
+
+    @property
+    def size(self) -> int:
+        return sum(b.A0.shape[0] for b in self.blocks)
+
+    def alpha(self, k: float) -> float:
+        """Spectral abscissa of the non-trivial spectrum at gain ``k``."""
+        a = self.alpha_const
+        for b in self.blocks:
+            a = max(a, _alpha(b.A0 + k * b.A1))
+        return a
+
+    def margin_fn(self, r: float) -> Callable[[float], float]:
+        """``f(k) < 0`` iff every non-trivial eigenvalue has real part below ``-r`` (with eps)."""
+        def f(k: float) -> float:
+            worst = self.alpha_const + r
+            for b in self.blocks:
+                A = b.A0 + k * b.A1
+                worst = max(worst, _alpha(A) + r + _eps(A))
+            return worst
+        return f
+
+    def stable_as_k_to_zero(self) -> bool | None:
+        """Whether ``A0 + k A1`` is stable for all sufficiently small ``k > 0``.
+
+        At ``k = 0`` the joining agent is disconnected: its coordinates give
+        zero eigenvalues of ``A0``.  When the zero eigenvalue is semisimple
+        (right and left null spaces ``X``, ``Y`` of equal dimension with
+        ``Y^T X`` nonsingular) its eigenvalues move, to first order, as
+        ``k * eig((Y^T X)^-1 Y^T A1 X)`` (Kato's perturbation theory); every
+        other eigenvalue of ``A0`` must already have negative real part.
+        Returns None when the test does not decide (defective zero eigenvalue,
+        or a first-order coefficient on the imaginary axis).
+        """
+        if self.alpha_const >= 0:
+            return False
+        for b in self.blocks:
+            n = b.A0.shape[0]
+            if n == 0:
+                continue
+            scale = max(float(np.abs(b.A0).max()), float(np.abs(b.A1).max()), 1e-300)
+            u, sv, vt = np.linalg.svd(b.A0)
+            z = int(np.sum(sv <= 1e-10 * scale))
+            w = np.linalg.eigvals(b.A0)
+            nonzero = np.sort(np.abs(w))[z:] if z else np.abs(w)
+            if np.any(w.real[np.argsort(np.abs(w))[z:]] >= -1e-12 * scale):
+                return False
+            if z == 0:
+                continue
+            X = vt[n - z:].T
+            Y = u[:, n - z:]
+            G = Y.T @ X
+            if np.linalg.cond(G) > 1e8:
+                return None
+            M1 = np.linalg.solve(G, Y.T @ b.A1 @ X)
+            lam = np.linalg.eigvals(M1).real
+            if np.any(lam > 1e-9 * scale):
+                return False
+            if np.any(lam >= -1e-9 * scale):
+                return None
+            del nonzero
+        return True
+
+    def breakpoints(self, r: float, lo: float, hi: float) -> list[float]:
+        pts: list[float] = []
+        for b in self.blocks:
+            pts.extend(_algebraic_crossings(b.A0, b.A1, r, lo, hi))
+        return pts
+
+
+def level_set(f: Callable[[float], float], lo: float, hi: float,
+              extra: Sequence[float] = (), grid: int = GRID_POINTS) -> tuple[Interval, ...]:
+    """Intervals of ``(lo, hi)`` where the continuous ``f`` is negative.
+
+    Breakpoints: a log-spaced grid of ``grid`` points plus ``extra`` (exact
+    crossing candidates).  The sign is tested at the log-midpoint of every
+    segment; each change of sign is refined by Brent's method to relative
+    precision :data:`ROOT_RTOL`.  An end at ``lo`` or ``hi`` is reported as None.
+    """
+    xs = sorted(set(np.geomspace(lo, hi, grid).tolist()) | {x for x in extra if lo < x < hi})
+    # refine near the exact candidates so that a short interval between two is tested
+    mids = [math.sqrt(a * b) for a, b in zip(xs[:-1], xs[1:])]
+    pts = [lo] + mids + [hi]
+    vals = [f(x) for x in pts]
+    neg = [v < 0 for v in vals]
+    out: list[Interval] = []
+    start: float | None = None
+    inside = False
+    for i, x in enumerate(pts):
+        if neg[i] and not inside:
+            inside = True
+            start = None if i == 0 else _root(f, pts[i - 1], x)
+        elif not neg[i] and inside:
+            inside = False
+            out.append(Interval(start, _root(f, pts[i - 1], x)))
+    if inside:
+        out.append(Interval(start, None))
+    return tuple(out)
+
+
+def _root(f: Callable[[float], float], a: float, b: float) -> float:
+    fa, fb = f(a), f(b)
+    if fa == 0.0:
+        return a
+    if fb == 0.0 or (fa < 0) == (fb < 0):
+        return b
+    g = lambda t: f(math.exp(t))  # noqa: E731 - log scale: gains span decades
+    return float(math.exp(brentq(g, math.log(a), math.log(b), rtol=ROOT_RTOL, xtol=1e-14)))
+
+
+# --------------------------------------------------------------- the paper
+def _paper_condition(formation: Formation, target: np.ndarray, step: MergeStep,
+                     agents: list[int], fixed: dict[int, float], free: dict[int, float],
+                     unit_blocks: np.ndarray, lo: float, hi: float,
+                     chosen: float | None) -> PaperCondition:
+    """Lemma 4 on the step's blocks in the paper's coordinates (see :class:`PaperCondition`)."""
+    if len(step.agents) != 1 or step.case == "core":
+        return PaperCondition(False, "Lemma 4 concerns one agent joining", None)
+    v = step.agents[0]
+    new_edges = [formation.edges[k] for k in step.edges]
+    incoming = [e for e in new_edges if e.head == v]
+    anchor = incoming[0].tail if incoming else next(e.head for e in new_edges if e.tail == v)
+    old = [a for a in agents if a != v]
+    order = [a for a in old if a != anchor] + [v]
+    loc = {a: i for i, a in enumerate(agents)}
+
+    def blocks(k: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        n = len(agents)
+        J = np.zeros((2 * n, 2 * n))
+        for ke in set(fixed) | set(free):
+            e = formation.edges[ke]
+            w = fixed[ke] if ke in fixed else k * free[ke]
+            M = w * unit_blocks[ke]
+            r, c = 2 * loc[e.tail], 2 * loc[e.head]
+            J[r:r + 2, r:r + 2] -= M
+            J[r:r + 2, c:c + 2] += M
+        ra = 2 * loc[anchor]
+        rows = []
+        cols = []
+        for a in order:
+            i = 2 * loc[a]
+            rows.append(J[i:i + 2] - J[ra:ra + 2])
+            cols.extend([i, i + 1])
+        M_full = np.vstack(rows)[:, cols]  # xi' = M xi, xi = (p_i - p_a)_{i != a}
+        nx_ = M_full.shape[0] - 2
+        A = -M_full[:nx_, :nx_]
+        B = M_full[:nx_, nx_:]
+        C = M_full[nx_:, :nx_]
+        D = -M_full[nx_:, nx_:]
+        return A, B, C, D
+
+    def parts(k: float) -> tuple[bool, str, float, float]:
+        A, B, C, D = blocks(k)
+        S = A + A.T
+        Ds = (D + D.T) / 2
+        lam_s = float(np.linalg.eigvalsh(S).min()) if S.size else math.inf
+        lam_d = float(np.linalg.eigvalsh(Ds).min())
+        tol = 1e-12 * max(1.0, float(np.abs(S).max()) if S.size else 1.0)
+        if lam_s <= tol:
+            return False, ("A + A^T is not positive definite in these coordinates "
+                           f"(lambda_min = {lam_s:.3g})"), lam_s, math.nan
+        if lam_d <= 1e-12 * max(1.0, float(np.abs(Ds).max())):
+            return False, f"D is not positive definite (lambda_min of its symmetric part = " \
+                          f"{lam_d:.3g})", lam_s, math.nan
+        E = B + C.T
+        nrm = float(np.linalg.norm(E, 2)) if E.size else 0.0
+        rhs = nrm**2 / lam_d
+        return True, "", 2 * lam_s, rhs
+
+    def f(k: float) -> float:
+        ok, _, lhs, rhs = parts(k)
+        if not ok:
+            return 1.0
+        return (rhs - lhs) / max(abs(lhs), abs(rhs), 1e-300)
+
+    intervals = level_set(f, lo, hi) if free else ()
+    probe = chosen if chosen is not None else math.sqrt(lo * hi)
+    ok, why, lhs, rhs = parts(probe)
+    name = formation.agents[anchor].id
+    if not intervals:
+        reason = why or "the condition holds for no gain in the search range"
+        if not ok:
+            reason = f"hypothesis fails: {why}"
+        return PaperCondition(bool(intervals), reason, name, (), None,
+                              lhs if math.isfinite(lhs) else None,
+                              rhs if math.isfinite(rhs) else None)
+    bound = intervals[0].low if intervals[0].low is not None else lo
+    return PaperCondition(True, "", name, intervals, bound,
+                          lhs if ok else None, rhs if ok else None)
+
+
+# -------------------------------------------------------------- synthesis
+def _default_gain(intervals: Sequence[Interval], ref: float, lo: float, hi: float) -> float | None:
+    """The default rule: the reference gain if it sits safely inside a stabilizing interval,
+    else the nearest safe point (in log scale) of the nearest interval."""
+    best: tuple[float, float] | None = None
+    for iv in intervals:
+        a = lo if iv.low is None else iv.low * SAFETY
+        b = hi if iv.high is None else iv.high / SAFETY
+        if a > b:  # narrow interval: its geometric middle
+            lo_, hi_ = (iv.low or lo), (iv.high or hi)
+            a = b = math.sqrt(lo_ * hi_)
+        k = min(max(ref, a), b)
+        d = abs(math.log(k / ref))
+        if best is None or d < best[0]:
+            best = (d, k)
+    return None if best is None else best[1]
+
+
+def synthesize(
+    formation: Formation,
+    target: np.ndarray,
+    merge: MergeResult,
+    *,
+    gain_range: tuple[float, float] | None = None,
+    min_rate: float | None = None,
+    maximize_rate: bool = False,
+    per_edge: bool = False,
+    quoted: dict[str, float] | None = None,
+    margins: bool = True,
+) -> GainsResult:
+    """Per-step exact minimal gains, gains to use, certificates and final margins.
+
+    Parameters
+    ----------
+    formation : Formation
+        Gains given in the spec are used as given; missing ones are chosen.
+    target : ndarray (n, 2)
+        The selected realization.
+    merge : MergeResult
+        The merge order (given or derived) from :func:`hetform.structure.merge_order`.
+    gain_range : (lo, hi), optional
+        Search range (default spec ``design.gain_range`` or :data:`SEARCH_RANGE`).
+    min_rate : float, optional
+        Required decay rate of every merged formation (default spec ``design.min_rate``).
+    maximize_rate : bool
+        Choose the free gains to maximise the final decay rate (per step group,
+        or per edge with ``per_edge``).
+    quoted : dict, optional
+        Edge key -> minimal gain quoted by the paper, shown beside hetform's.
+
+    Returns
+    -------
+    GainsResult
+    """
+    lo, hi = gain_range or tuple(formation.design.get("gain_range") or SEARCH_RANGE)  # type: ignore[misc]
+    lo, hi = float(lo), float(hi)
+    if min_rate is None and formation.design.get("min_rate") is not None:
+        min_rate = float(formation.design["min_rate"])  # type: ignore[arg-type]
+    quoted = dict(quoted or {})
+    findings: list[Finding] = []
+    m = formation.m
+    unit = edge_blocks(formation, target, np.ones(m))
+    spec_gains = [e.gain for e in formation.edges]
+    given = [g for g in spec_gains if g is not None]
+    ref = float(np.median(given)) if given else 1.0
+    gains: list[float | None] = list(spec_gains)
+    cache: dict[frozenset[int], tuple[float, bool]] = {}
+    placed: list[int] = []
+    steps: list[StepGains] = []
+    step_intervals: dict[int, Interval] = {}
+
+    for si, st in enumerate(merge.steps):
+        placed = placed + list(st.agents)
+        new = list(st.edges)
+        dirty = frozenset(st.agents) | {formation.edges[k].tail for k in new}
+        missing = [k for k in new if gains[k] is None]
+        if missing:
+            free = {k: 1.0 for k in missing}
+        elif new:
+            # every new gain is given: the analysis variable scales them together and is
+            # measured in units of the first new edge's gain (k = that gain)
+            k0 = float(gains[new[0]])  # type: ignore[arg-type]
+            free = {k: float(gains[k]) / k0 for k in new}  # type: ignore[arg-type]
+        else:
+            free = {}
+        fixed = {k: float(gains[k]) for k in _edges_among(formation, placed)  # type: ignore[arg-type]
+                 if k not in free}
+        sysm = _System(formation, target, placed, fixed, free, unit, cache, dirty)
+        label = f"step {si} ({_names(formation, st.agents)}, {st.case})"
+        notes: list[str] = []
+        degenerate = _degenerate_step(formation, target, st)
+        if degenerate:
+            findings.append(Finding("gains-degenerate", "error", f"{label}: {degenerate}"))
+            notes.append(degenerate)
+        if not free:
+            done = _System(formation, target, placed, fixed, {}, unit, cache, dirty, True)
+            a = done.alpha_const
+            steps.append(StepGains(si, st.agents, st.case, tuple(new), (), (), (), None, "fixed",
+                                   PaperCondition(False, "no new edges", None), None, "fixed",
+                                   a, bool(done.const_ok and a < 0 and done.n_sinks == 1),
+                                   sysm.size))
+            continue
+        intervals = level_set(sysm.margin_fn(0.0), lo, hi, sysm.breakpoints(0.0, lo, hi))
+        if not intervals:
+            status, kmin = "none", None
+        elif intervals[0].low is not None:
+            status, kmin = "boundary", intervals[0].low
+        elif sysm.stable_as_k_to_zero():
+            # stable at the bottom of the range and, to first order, for every smaller k
+            status, kmin = "zero", 0.0
+            if st.case == "unilateral" and len(st.agents) == 1:
+                notes.append("unilateral: the joining agent's block -k sum_e M_e decouples and "
+                             "is stable for every k > 0 (Proposition 3)")
+        else:
+            status, kmin = "below-range", None
+        if st.case == "unilateral" and not intervals and sysm.alpha_const >= 0:
+            notes.append("the formation before this step is not stable; a unilateral step "
+                         "cannot change that")
+        # the design target
+        kmr = best_rate = best_k = None
+        rate_intervals: tuple[Interval, ...] = ()
+        if min_rate is not None:
+            rate_intervals = level_set(sysm.margin_fn(min_rate), lo, hi,
+                                       sysm.breakpoints(min_rate, lo, hi))
+            if rate_intervals:
+                kmr = rate_intervals[0].low if rate_intervals[0].low is not None else lo
+            else:
+                best_k, best_rate = _best_rate(sysm, lo, hi)
+                findings.append(Finding(
+                    "gains-min-rate", "error",
+                    f"{label}: decay rate {min_rate:g} is unreachable in the gain range "
+                    f"[{lo:g}, {hi:g}]; the best reachable is {best_rate:.4g} at k = "
+                    f"{best_k:.4g}"))
+        # the gain to use
+        gk: float | None
+        if missing:
+            use = rate_intervals if (min_rate is not None and rate_intervals) else intervals
+            gk = _default_gain(use, ref, lo, hi)
+            source = "min-rate" if use is rate_intervals and rate_intervals else "default"
+            if gk is None:
+                # no gain works: say so, and go on with the least unstable gain so that the
+                # later steps can still be analysed
+                source = "none"
+                best_k, best_rate = _best_rate(sysm, lo, hi)
+                gk = best_k
+                findings.append(Finding(
+                    "gains-none", "error",
+                    f"{label}: no gain in [{lo:g}, {hi:g}] stabilizes the merged formation "
+                    f"(the least unstable is k = {best_k:.4g} with spectral abscissa "
+                    f"{-best_rate:.4g}; later steps are analysed with it)"
+                    + (f"; {degenerate}" if degenerate else "")))
+            for k in missing:
+                gains[k] = gk * free[k]
+        else:
+            source = "spec"
+            gk = float(gains[new[0]])  # type: ignore[arg-type]
+            if not any(iv.contains(gk) for iv in intervals):
+                findings.append(Finding(
+                    "gains-unstable", "error",
+                    f"{label}: the spec's gains {_gain_list(formation, new, gains)} do not "
+                    f"stabilize the merged formation (spectral abscissa {sysm.alpha(gk):.4g}); "
+                    f"stabilizing values of {formation.edge_key(formation.edges[new[0]])} "
+                    f"(others scaled with it): {_fmt_intervals(intervals)}"))
+        a_chosen = certified = None
+        if gk is not None:
+            fixed_now = {k: float(gains[k]) for k in _edges_among(formation, placed)}  # type: ignore[arg-type]
+            done = _System(formation, target, placed, fixed_now, {}, unit, cache, dirty, True)
+            a_chosen = done.alpha_const
+            certified = bool(done.const_ok and a_chosen < 0 and done.n_sinks == 1)
+        paper = (_paper_condition(formation, target, st, placed, fixed, free, unit, lo, hi, gk)
+                 if len(placed) <= PAPER_LIMIT else
+                 PaperCondition(False, f"not evaluated: more than {PAPER_LIMIT} agents", None))
+        q = next((quoted[formation.edge_key(formation.edges[k])] for k in new
+                  if formation.edge_key(formation.edges[k]) in quoted), None)
+        if q is not None:
+            paper = PaperCondition(**{**paper.__dict__, "quoted": float(q)})
+        for k in new:
+            step_intervals[k] = next((iv for iv in intervals if gk is not None
+                                      and iv.contains(gk)), Interval(None, None))
+        steps.append(StepGains(
+            index=si, agents=st.agents, case=st.case, edges=tuple(new),
+            free_edges=tuple(free), weights=tuple(free.values()),
+            stabilizing_intervals=tuple(intervals), exact_min_gain=kmin, min_gain_status=status,
+            paper=paper, gain=gk, gain_source=source, spectral_abscissa=a_chosen,
+            certified=bool(certified), block_size=sysm.size, min_rate_gain=kmr,
+            best_rate=best_rate, best_rate_gain=best_k, notes=tuple(notes)))
+
+    final: Stability | None = None
+    spec_rate: float | None = None
+    maxinfo: dict[str, object] | None = None
+    if m and all(g is not None for g in gains):
+        if maximize_rate:
+            if all(g is not None for g in spec_gains):
+                spec_rate = -_final_alpha(formation, target, unit, np.array(spec_gains, float))
+            else:
+                spec_rate = -_final_alpha(formation, target, unit, np.array(gains, float))
+            maxinfo, gains = _maximize(formation, target, unit, merge, gains, lo, hi, per_edge)
+        final = stability(formation, target, np.array(gains, dtype=float))
+        if not final.certified:
+            findings.append(Finding(
+                "gains-final", "error",
+                "the final formation is not certified stable with these gains: "
+                + "; ".join(final.reasons)))
+    marg: list[Margin] = []
+    if margins and final is not None:
+        marg = _margins(formation, target, unit, merge, np.array(gains, float), lo, hi,
+                        step_intervals, per_edge or m <= MARGIN_EDGE_LIMIT)
+        for mg in marg:
+            if mg.critical_later:
+                names = ", ".join(formation.edge_key(formation.edges[k]) for k in mg.edges)
+                findings.append(Finding(
+                    "gains-critical-later", "warning",
+                    f"{names}: gain {mg.value:.4g} is inside its own step's stabilizing range "
+                    f"{_fmt_intervals([mg.at_step] if mg.at_step else [])}, but in the final "
+                    f"formation only {_fmt_intervals([mg.final])} keeps it stable: a later step "
+                    "closed a cycle through it"))
+    return GainsResult(
+        steps=tuple(steps), gains=tuple(gains), final=final, margins=tuple(marg),
+        search_range=(lo, hi), min_rate=min_rate, findings=tuple(findings), maximize=maxinfo,
+        spec_rate=spec_rate,
+        tolerances={"root_rtol": ROOT_RTOL, "stability_rtol": STABILITY_RTOL,
+                    "grid_points": GRID_POINTS, "kron_limit": KRON_LIMIT, "safety": SAFETY})
+
+
+def _best_rate(sysm: _System, lo: float, hi: float) -> tuple[float, float]:
+    """Gain in [lo, hi] with the largest decay rate (grid, then bounded Brent near the best)."""
+    grid = np.geomspace(lo, hi, GRID_POINTS)
+    vals = [sysm.alpha(float(k)) for k in grid]
+    j = int(np.argmin(vals))
+    a, b = grid[max(j - 1, 0)], grid[min(j + 1, len(grid) - 1)]
+    r = minimize_scalar(lambda t: sysm.alpha(math.exp(t)), bounds=(math.log(a), math.log(b)),
+                        method="bounded", options={"xatol": 1e-9})
+    k = float(math.exp(r.x)) if r.fun < vals[j] else float(grid[j])
+    return k, -sysm.alpha(k)
+
+
+# -------------------------------------------------------------- helpers
+def _edges_among(formation: Formation, agents: Sequence[int]) -> list[int]:
+    s = set(agents)
+    return [k for k, e in enumerate(formation.edges) if e.tail in s and e.head in s]
+
+
+def _names(formation: Formation, agents: Sequence[int]) -> str:
+    return ", ".join(formation.agents[a].id for a in agents)
+
+
+def _gain_list(formation: Formation, edges: Sequence[int], gains: Sequence[float | None]) -> str:
+    return ", ".join(f"{formation.edge_key(formation.edges[k])}={gains[k]:g}" for k in edges)
+
+
+def _fmt_intervals(ivs: Sequence[Interval]) -> str:
+    if not ivs:
+        return "none"
+    return " U ".join(f"({'0' if i.low is None else f'{i.low:.4g}'}, "
+                      f"{'inf' if i.high is None else f'{i.high:.4g}'})" for i in ivs)
+
+
+def _scale(iv: Interval, s: float) -> Interval:
+    return Interval(None if iv.low is None else iv.low * s, None if iv.high is None else iv.high * s)
+
+
+def _ok(sysm: _System, k: float, r: float) -> bool:
+    return sysm.margin_fn(r)(k) < 0
+
+
+def _degenerate_step(formation: Formation, target: np.ndarray, st: MergeStep) -> str:
+    """Names a joining agent whose constraints are parallel to first order at the target."""
+    if len(st.agents) != 1 or st.case == "core":
+        return ""
+    v = st.agents[0]
+    rows = []
+    keys = []
+    for k in st.edges:
+        e = formation.edges[k]
+        z = target[e.head] - target[e.tail]
+        g = z / np.hypot(*z)
+        rows.append(g if e.kind == "distance" else np.array([-g[1], g[0]]))
+        keys.append(formation.edge_key(e))
+    if len(rows) < 2:
+        return ""
+    s = max(abs(float(rows[i][0] * rows[j][1] - rows[i][1] * rows[j][0]))
+            for i in range(len(rows)) for j in range(i + 1, len(rows)))
+    if s < DEGENERATE_SIN:
+        return (f"{formation.agents[v].id}'s constraints {', '.join(keys)} are parallel to first "
+                f"order at the target shape (|sin| = {s:.2g} < {DEGENERATE_SIN:g}): the merged "
+                "formation is degenerate and no gain makes it exponentially stable")
+    return ""
+
+
+def _final_system(formation: Formation, target: np.ndarray, unit: np.ndarray,
+                  gains: np.ndarray, free: dict[int, float]) -> _System:
+    fixed = {k: float(gains[k]) for k in range(formation.m) if k not in free}
+    return _System(formation, target, list(range(formation.n)), fixed, free, unit, None)
+
+
+def _final_alpha(formation: Formation, target: np.ndarray, unit: np.ndarray,
+                 gains: np.ndarray) -> float:
+    return _final_system(formation, target, unit, gains, {}).alpha(0.0)
+
+
+def _margins(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: MergeResult,
+             gains: np.ndarray, lo: float, hi: float, step_intervals: dict[int, Interval],
+             per_edge: bool) -> list[Margin]:
+    """For each edge (or step group), the stabilizing interval of its gain, the others fixed."""
+    groups: list[list[int]]
+    if per_edge:
+        groups = [[k] for k in range(formation.m)]
+    else:
+        groups = [list(s.edges) for s in merge.steps if s.edges]
+    out: list[Margin] = []
+    for grp in groups:
+        k0 = float(gains[grp[0]])
+        free = {k: float(gains[k]) / k0 for k in grp}
+        sysm = _final_system(formation, target, unit, gains, free)
+        ivs = level_set(sysm.margin_fn(0.0), lo, hi, sysm.breakpoints(0.0, lo, hi))
+        fin = next((iv for iv in ivs if iv.contains(k0)), Interval(k0, k0))
+        fin = Interval(fin.low, fin.high)
+        at_step = step_intervals.get(grp[0])
+        crit = False
+        if at_step is not None:
+            narrower_low = fin.low is not None and (at_step.low is None or fin.low > at_step.low
+                                                    * (1 + 1e-6))
+            narrower_high = fin.high is not None and (at_step.high is None or fin.high
+                                                      < at_step.high * (1 - 1e-6))
+            crit = narrower_low or narrower_high
+        out.append(Margin(tuple(grp), k0, fin, at_step, crit))
+    return out
+
+
+def _maximize(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: MergeResult,
+              gains: list[float | None], lo: float, hi: float,
+              per_edge: bool) -> tuple[dict[str, object], list[float | None]]:
+    """Maximise the final decay rate over the free gains (log scale, within the range).
+
+    The spectral abscissa is not smooth where eigenvalues collide, so no
+    gradient is used: cyclic coordinate search (a global 1-D grid plus
+    bounded Brent refinement per coordinate), then a Nelder-Mead polish;
+    the best point seen is kept.  Gains given in the spec stay fixed.
+    """
+    spec = [e.gain for e in formation.edges]
+    if per_edge:
+        groups = [[k] for k in range(formation.m) if spec[k] is None]
+    else:
+        groups = [[k for k in s.edges if spec[k] is None] for s in merge.steps]
+        groups = [g for g in groups if g]
+    base = np.array(gains, dtype=float)
+    if not groups:
+        return {"groups": 0, "rate": -_final_alpha(formation, target, unit, base),
+                "method": "nothing to choose: every gain is given"}, gains
+
+    def expand(t: np.ndarray) -> np.ndarray:
+        g = base.copy()
+        for gi, grp in enumerate(groups):
+            for k in grp:
+                g[k] = math.exp(t[gi])
+        return g
+
+    def obj(t: np.ndarray) -> float:
+        t = np.clip(t, math.log(lo), math.log(hi))
+        return _final_alpha(formation, target, unit, expand(t))
+
+    t = np.array([math.log(float(base[g[0]])) for g in groups])
+    best = obj(t)
+    evals = 1
+    grid = np.linspace(math.log(lo), math.log(hi), 25)
+    for _sweep in range(4):
+        improved = False
+        for i in range(len(groups)):
+            def f1(x: float, i: int = i) -> float:
+                tt = t.copy()
+                tt[i] = x
+                return obj(tt)
+            vals = [f1(x) for x in grid]
+            evals += len(grid)
+            j = int(np.argmin(vals))
+            a, b = grid[max(j - 1, 0)], grid[min(j + 1, len(grid) - 1)]
+            r = minimize_scalar(f1, bounds=(a, b), method="bounded", options={"xatol": 1e-6})
+            evals += int(r.nfev)
+            x, fx = (r.x, r.fun) if r.fun < vals[j] else (grid[j], vals[j])
+            if fx < best - 1e-12 * max(1.0, abs(best)):
+                t[i], best, improved = x, fx, True
+        if not improved:
+            break
+    if len(groups) > 1:
+        r = minimize(obj, t, method="Nelder-Mead",
+                     options={"xatol": 1e-6, "fatol": 1e-10, "maxfev": 400 * len(groups)})
+        evals += int(r.nfev)
+        if r.fun < best:
+            t, best = np.clip(r.x, math.log(lo), math.log(hi)), float(r.fun)
+    g = expand(t)
+    return ({"groups": len(groups), "rate": -best, "evaluations": evals,
+             "method": "coordinate search (grid + bounded Brent) then Nelder-Mead, log gains"},
+            [float(x) for x in g])
