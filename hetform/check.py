@@ -15,13 +15,18 @@ import numpy as np
 
 from hetform.model import Finding, Formation
 from hetform.pebble import GenericRigidity, generic_rigidity
-from hetform.rigidity import InfinitesimalRigidity, infinitesimal_rigidity
+from hetform.rigidity import InfinitesimalRigidity, infinitesimal_rigidity, rigidity_matrix
 from hetform.shape import LSQ_STARTS, ShapeResult, realize
 from hetform.spec import load_spec, load_spec_text
 from hetform.structure import MergeResult, Persistence, merge_order, persistence
+from hetform.synthesis import GainsResult, Interval, StepStability, certify_steps, synthesize
+from hetform.dynamics import Stability, stability
 
 #: Relative singular-value tolerance of the rank test at the target shape.
 RANK_TOL = 1e-9
+#: A rigid shape whose smallest singular value is below this fraction of the
+#: largest is reported as close to degenerate (slow modes, large gains needed).
+NEAR_DEGENERATE_RTOL = 1e-2
 
 STATUS_CERTIFIED = "certified"
 STATUS_FAILED = "failed"
@@ -46,6 +51,9 @@ class FileReport:
     infinitesimal: InfinitesimalRigidity | None = None
     persistence: Persistence | None = None
     merge: MergeResult | None = None
+    stability: Stability | None = None
+    realization_stability: tuple[Stability, ...] = ()
+    step_stability: tuple[StepStability, ...] = ()
     extra: dict[str, object] = field(default_factory=dict)
 
     @property
@@ -92,11 +100,12 @@ def check_formation(formation: Formation, *, rank_tol: float = RANK_TOL,
     inf = None
     if shape.positions is not None:
         inf = infinitesimal_rigidity(formation, shape.positions, rank_tol=rank_tol)
-    findings.extend(_rigidity_findings(formation, gen, inf))
+    findings.extend(_rigidity_findings(formation, gen, inf, shape.positions))
     per = persistence(formation)
     findings.extend(_persistence_findings(formation, gen, per))
     mer = merge_order(formation)
     findings.extend(mer.findings)
+    stab, per_real, steps = _stability(formation, gen, shape, mer, findings)
     status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
     return FileReport(
         path=path or formation.path,
@@ -108,7 +117,51 @@ def check_formation(formation: Formation, *, rank_tol: float = RANK_TOL,
         infinitesimal=inf,
         persistence=per,
         merge=mer,
+        stability=stab,
+        realization_stability=per_real,
+        step_stability=steps,
     )
+
+
+def _stability(formation: Formation, gen: GenericRigidity, shape: ShapeResult,
+               mer: MergeResult, findings: list[Finding]
+               ) -> tuple[Stability | None, tuple[Stability, ...], tuple[StepStability, ...]]:
+    """When every edge has a gain: certify each merge step, the final formation, and
+    every enumerated realization (the formation may converge to a shape not drawn)."""
+    if formation.m == 0 or any(e.gain is None for e in formation.edges):
+        return None, (), ()
+    if shape.positions is None or not gen.rigid:
+        return None, (), ()
+    gains = [float(e.gain) for e in formation.edges]  # type: ignore[arg-type]
+    stab = stability(formation, shape.positions, gains)
+    if not stab.certified:
+        findings.append(Finding(
+            "stability-final", "error",
+            f"the final formation is not certified stable at the spec's gains (spectral "
+            f"abscissa {stab.spectral_abscissa:.4g}): " + "; ".join(stab.reasons)
+            + ". Run `hetform gains` for the stabilizing gains"))
+    per_real = tuple(
+        stab if k == shape.selected else stability(formation, p, gains, certify=False)
+        for k, p in enumerate(shape.realizations))
+    unstable = [k for k, s in enumerate(per_real) if not s.stable]
+    if unstable and shape.count > 1:
+        findings.append(Finding(
+            "stability-realizations", "info",
+            f"{len(unstable)} of the {shape.count} realizations of these constraints are not "
+            f"stable at these gains ({', '.join('#' + str(k) for k in unstable)}); the "
+            "formation can only settle in the others"))
+    steps: tuple[StepStability, ...] = ()
+    if mer.valid and mer.steps:
+        steps = certify_steps(formation, shape.positions, mer, gains)
+        for s in steps:
+            if not s.certified:
+                names = ", ".join(formation.agents[a].id for a in s.agents)
+                findings.append(Finding(
+                    "stability-step", "error",
+                    f"merge step {s.index} ({names}, {s.case}) is not certified stable at the "
+                    f"spec's gains (spectral abscissa {s.spectral_abscissa:.4g}); the formation "
+                    "cannot be assembled in this order with these gains"))
+    return stab, per_real, steps
 
 
 def check_path(path: str | os.PathLike[str], *, rank_tol: float = RANK_TOL) -> FileReport:
@@ -140,7 +193,8 @@ def _ids(formation: Formation, idx) -> str:  # type: ignore[no-untyped-def]
 
 
 def _rigidity_findings(formation: Formation, gen: GenericRigidity,
-                       inf: InfinitesimalRigidity | None) -> list[Finding]:
+                       inf: InfinitesimalRigidity | None,
+                       positions: np.ndarray | None = None) -> list[Finding]:
     out: list[Finding] = []
     cls = formation.formation_class
     if not gen.rigid:
@@ -162,12 +216,39 @@ def _rigidity_findings(formation: Formation, gen: GenericRigidity,
             msg += ". Motions: " + "; ".join(m.description for m in inf.motions[:3])
         out.append(Finding("rigidity-degenerate", "error",
                            msg + "; move the agents off that special position"))
+    if (gen.rigid and inf is not None and inf.rigid and inf.sigma_max and positions is not None
+            and inf.smallest_nonzero is not None
+            and inf.smallest_nonzero < NEAR_DEGENERATE_RTOL * inf.sigma_max):
+        ratio = inf.smallest_nonzero / inf.sigma_max
+        out.append(Finding(
+            "rigidity-near-degenerate", "warning",
+            f"the target shape is close to degenerate: the smallest singular value of the "
+            f"rigidity matrix is {ratio:.3g} of the largest (warning below "
+            f"{NEAR_DEGENERATE_RTOL:g}); expect a slow mode and little robustness. "
+            + (f"The softest motion moves mostly {near}" if (near := _near(formation, inf,
+                                                                           positions)) else "")))
     if gen.redundant:
         keys = ", ".join(formation.edge_key(formation.edges[k]) for k in gen.redundant)
         out.append(Finding(
             "rigidity-redundant", "info",
             f"{len(gen.redundant)} redundant edge(s), implied by the edges before them: {keys}"))
     return out
+
+
+def _near(formation: Formation, inf: InfinitesimalRigidity, positions: np.ndarray) -> str:
+    """The agents that move most in the softest non-trivial motion of the shape.
+
+    That is the right singular vector of the rigidity matrix for its smallest
+    non-zero singular value (dense SVD: only for formations up to 500 agents).
+    """
+    if formation.n > 500:
+        return ""
+    _, _, vt = np.linalg.svd(rigidity_matrix(formation, positions))
+    v = vt[inf.rank - 1]
+    v = v - np.tile(v.reshape(-1, 2).mean(axis=0), formation.n)  # drop the translation part
+    w = np.hypot(v[0::2], v[1::2])
+    top = np.argsort(w)[::-1][:2]
+    return ", ".join(formation.agents[int(i)].id for i in top if w[i] > 0.25 * w.max())
 
 
 def _persistence_findings(formation: Formation, gen: GenericRigidity,
@@ -274,4 +355,136 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
             for s in mer.steps
         ],
     }
+    if rep.stability is not None:
+        st = rep.stability
+        d["stability"] = {
+            "certified": bool(st.certified and all(s.certified for s in rep.step_stability)),
+            "final_certified": bool(st.certified),
+            "spectral_abscissa": _f(st.spectral_abscissa),
+            "rate": _f(st.rate),
+            "certificate": None if st.certificate is None else {
+                "min_eig_P": _f(st.certificate.min_eig_P),
+                "max_eig_lyapunov": _f(st.certificate.max_eig_lyap),
+                "margin": _f(st.certificate.margin),
+            },
+            "steps": [{"agents": [ids[a] for a in s.agents], "case": s.case,
+                       "spectral_abscissa": _f(s.spectral_abscissa),
+                       "certified": bool(s.certified)} for s in rep.step_stability],
+            "realizations": [{"index": k, "spectral_abscissa": _f(s.spectral_abscissa),
+                              "stable": bool(s.stable)}
+                             for k, s in enumerate(rep.realization_stability)],
+        }
+    return d
+
+
+# ------------------------------------------------------------------- gains
+@dataclass(frozen=True)
+class GainsReport:
+    """What ``hetform gains`` says about one file: the structural check and the synthesis."""
+
+    path: str
+    status: str
+    findings: tuple[Finding, ...]
+    check: FileReport
+    result: GainsResult | None = None
+
+    def to_dict(self) -> dict[str, object]:
+        return gains_report_dict(self)
+
+
+def gains_formation(formation: Formation, *, path: str | None = None,
+                    gain_range: tuple[float, float] | None = None,
+                    min_rate: float | None = None, maximize_rate: bool = False,
+                    per_edge: bool = False) -> GainsReport:
+    """Check the formation, then synthesize gains along its merge order.
+
+    The synthesis needs a realization, a rigid formation and a valid merge
+    order; without them the report carries the check's findings only.
+    """
+    rep = check_formation(formation, path=path)
+    shape, mer = rep.shape, rep.merge
+    assert shape is not None and mer is not None and rep.generic is not None
+    findings = [f for f in rep.findings if not f.rule.startswith("stability-")]
+    if shape.positions is None or not rep.generic.rigid or not mer.valid or not mer.steps:
+        findings.append(Finding(
+            "gains-no-analysis", "error",
+            "gains need a rigid formation with a realization and a valid merge order; fix the "
+            "findings of `hetform check` first"))
+        return GainsReport(rep.path, STATUS_FAILED, _sorted_findings(findings), rep)
+    quoted = formation.design.get("quoted_min_gains") or {}
+    res = synthesize(formation, shape.positions, mer, gain_range=gain_range, min_rate=min_rate,
+                     maximize_rate=maximize_rate, per_edge=per_edge,
+                     quoted=quoted)  # type: ignore[arg-type]
+    findings.extend(res.findings)
+    status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
+    return GainsReport(rep.path, status, _sorted_findings(findings), rep, res)
+
+
+def gains_path(path: str | os.PathLike[str], **options: object) -> GainsReport:
+    """Load ``path`` and run :func:`gains_formation` (OSError propagates)."""
+    loaded = load_spec(path)
+    if loaded.formation is None or not loaded.ok:
+        rep = FileReport(path=str(path), status=STATUS_ERROR,
+                         findings=_sorted_findings(list(loaded.findings)))
+        return GainsReport(str(path), STATUS_ERROR, rep.findings, rep)
+    return gains_formation(loaded.formation, path=str(path), **options)  # type: ignore[arg-type]
+
+
+def _iv(iv: Interval | None) -> dict[str, float | None] | None:
+    return None if iv is None else {"low": _f(iv.low), "high": _f(iv.high)}
+
+
+def gains_report_dict(g: GainsReport) -> dict[str, object]:
+    """JSON-ready document of ``hetform gains`` for one file (schema: docs/spec.md)."""
+    d: dict[str, object] = {"path": g.path, "name": g.check.name, "status": g.status,
+                            "findings": [f.to_dict() for f in g.findings]}
+    res, f = g.result, g.check.formation
+    if res is None or f is None:
+        d.update({"steps": [], "final": None, "gains": {}})
+        return d
+    key = f.edge_key
+    d["search_range"] = list(res.search_range)
+    d["min_rate"] = res.min_rate
+    d["steps"] = [
+        {
+            "index": s.index,
+            "agents": [f.ids[a] for a in s.agents],
+            "case": s.case,
+            "edges": [key(f.edges[k]) for k in s.edges],
+            "exact_min_gain": _f(s.exact_min_gain),
+            "min_gain_status": s.min_gain_status,
+            "stabilizing_intervals": [_iv(i) for i in s.stabilizing_intervals],
+            "paper_condition": s.paper.to_dict(),
+            "paper_bound": _f(s.paper.bound),
+            "paper_quoted": _f(s.paper.quoted),
+            "gain": _f(s.gain),
+            "gain_source": s.gain_source,
+            "spectral_abscissa": _f(s.spectral_abscissa),
+            "rate": _f(s.rate),
+            "certified": bool(s.certified),
+            "min_rate_gain": _f(s.min_rate_gain),
+            "best_rate": _f(s.best_rate),
+            "notes": list(s.notes),
+        }
+        for s in res.steps
+    ]
+    fin = res.final
+    margins: dict[str, object] = {}
+    for mg in res.margins:
+        for k in mg.edges:
+            margins[key(f.edges[k])] = {**(_iv(mg.final) or {}), "at_step": _iv(mg.at_step),
+                                        "critical_later": bool(mg.critical_later),
+                                        "group": [key(f.edges[j]) for j in mg.edges]}
+    d["final"] = None if fin is None else {
+        "spectral_abscissa": _f(fin.spectral_abscissa),
+        "rate": _f(fin.rate),
+        "certified": bool(fin.certified),
+        "certificate": None if fin.certificate is None else fin.certificate.to_dict(),
+        "slowest_modes": [m.to_dict() for m in fin.slowest_modes],
+        "gain_margins": margins,
+    }
+    d["gains"] = {key(e): _f(res.gains[k]) for k, e in enumerate(f.edges)}
+    d["maximize"] = res.maximize
+    d["spec_rate"] = _f(res.spec_rate)
+    d["tolerances"] = res.tolerances
     return d

@@ -75,7 +75,7 @@ _NAME = re.compile(r"[A-Za-z0-9_.-]+")
 _TOP_KEYS = ("hetform", "name", "description", "dimension", "agents", "edges", "merge", "design")
 _AGENT_KEYS = ("sensing", "position")
 _EDGE_KEYS = ("from", "to", "distance", "bearing", "gain")
-_DESIGN_KEYS = ("min_rate", "gain_range")
+_DESIGN_KEYS = ("min_rate", "gain_range", "quoted_min_gains")
 _SENSING = (DISTANCE, BEARING)
 _LIST_LIMIT = 10  # agents named at most in one message
 
@@ -764,6 +764,32 @@ class _Checker:
                         "write e.g. `[0.1, 100.0]`",
                         node.loc,
                     )
+        if "quoted_min_gains" in fields:
+            node = fields["quoted_min_gains"][1]
+            if not isinstance(node, Map):
+                self.error(
+                    "spec-type",
+                    "design.quoted_min_gains must be a mapping of edge names to numbers, such "
+                    f"as `{{R1->R3: 0.9037}}`, got {describe(node)}",
+                    node.loc,
+                )
+            else:
+                quoted: dict[str, float] = {}
+                for key, knode, vnode in node.entries:
+                    if key is None:
+                        continue
+                    if "->" not in key:
+                        self.error(
+                            "spec-value",
+                            f"design.quoted_min_gains keys name edges as FROM->TO, got "
+                            f"{_yaml.quoted(key)}",
+                            knode.loc,
+                        )
+                        continue
+                    value = self.positive(vnode, f"design.quoted_min_gains.{key}")
+                    if value is not None:
+                        quoted[key] = value
+                design["quoted_min_gains"] = quoted
         return design
 
 

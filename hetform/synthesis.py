@@ -677,7 +677,7 @@ def synthesize(
                     f"{label}: the spec's gains {_gain_list(formation, new, gains)} do not "
                     f"stabilize the merged formation (spectral abscissa {sysm.alpha(gk):.4g}); "
                     f"stabilizing values of {formation.edge_key(formation.edges[new[0]])} "
-                    f"(others scaled with it): {_fmt_intervals(intervals)}"))
+                    f"(others scaled with it): {_fmt_intervals(intervals, lo, hi)}"))
         a_chosen = certified = None
         if gk is not None:
             fixed_now = {k: float(gains[k]) for k in _edges_among(formation, placed)}  # type: ignore[arg-type]
@@ -728,8 +728,8 @@ def synthesize(
                 findings.append(Finding(
                     "gains-critical-later", "warning",
                     f"{names}: gain {mg.value:.4g} is inside its own step's stabilizing range "
-                    f"{_fmt_intervals([mg.at_step] if mg.at_step else [])}, but in the final "
-                    f"formation only {_fmt_intervals([mg.final])} keeps it stable: a later step "
+                    f"{_fmt_intervals([mg.at_step] if mg.at_step else [], lo, hi)}, but in the final "
+                    f"formation only {_fmt_intervals([mg.final], lo, hi)} keeps it stable: a later step "
                     "closed a cycle through it"))
     return GainsResult(
         steps=tuple(steps), gains=tuple(gains), final=final, margins=tuple(marg),
@@ -765,11 +765,12 @@ def _gain_list(formation: Formation, edges: Sequence[int], gains: Sequence[float
     return ", ".join(f"{formation.edge_key(formation.edges[k])}={gains[k]:g}" for k in edges)
 
 
-def _fmt_intervals(ivs: Sequence[Interval]) -> str:
+def _fmt_intervals(ivs: Sequence[Interval], lo: float, hi: float) -> str:
+    """Intervals as text; an end at the edge of the search range shows as <=lo or >=hi."""
     if not ivs:
         return "none"
-    return " U ".join(f"({'0' if i.low is None else f'{i.low:.4g}'}, "
-                      f"{'inf' if i.high is None else f'{i.high:.4g}'})" for i in ivs)
+    return " U ".join(f"({f'<={lo:g}' if i.low is None else f'{i.low:.4g}'}, "
+                      f"{f'>={hi:g}' if i.high is None else f'{i.high:.4g}'})" for i in ivs)
 
 
 def _scale(iv: Interval, s: float) -> Interval:
@@ -908,3 +909,39 @@ def _maximize(formation: Formation, target: np.ndarray, unit: np.ndarray, merge:
     return ({"groups": len(groups), "rate": -best, "evaluations": evals,
              "method": "coordinate search (grid + bounded Brent) then Nelder-Mead, log gains"},
             [float(x) for x in g])
+
+
+# ------------------------------------------------------- certification only
+@dataclass(frozen=True)
+class StepStability:
+    """Stability of one merged formation at the spec's gains (no synthesis)."""
+
+    index: int
+    agents: tuple[int, ...]
+    case: str
+    spectral_abscissa: float
+    certified: bool
+
+
+def certify_steps(formation: Formation, target: np.ndarray, merge: MergeResult,
+                  gains: Sequence[float]) -> tuple[StepStability, ...]:
+    """Certify every intermediate formation of ``merge`` at fixed ``gains``.
+
+    Uses the SCC block structure: each step re-analyses only the blocks whose
+    rows changed, each with a Lyapunov certificate re-checked independently
+    (:func:`hetform.dynamics.lyapunov_certificate`).  A step is certified when
+    every block is, and the sub-formation has a single sink component.
+    """
+    unit = edge_blocks(formation, target, np.ones(formation.m))
+    cache: dict[frozenset[int], tuple[float, bool]] = {}
+    placed: list[int] = []
+    out = []
+    for si, st in enumerate(merge.steps):
+        placed = placed + list(st.agents)
+        dirty = frozenset(st.agents) | {formation.edges[k].tail for k in st.edges}
+        fixed = {k: float(gains[k]) for k in _edges_among(formation, placed)}
+        sysm = _System(formation, target, placed, fixed, {}, unit, cache, dirty, True)
+        a = sysm.alpha_const
+        out.append(StepStability(si, st.agents, st.case, a,
+                                 bool(sysm.const_ok and a < 0 and sysm.n_sinks == 1)))
+    return tuple(out)

@@ -29,3 +29,10 @@ merge:
   - [R1, R2]
   - [R3, R4]
   - [R5, R6]
+design:
+  # The minimal gains the paper quotes in Section V (first merge: k2 = k4 > 12 sqrt(3)/23;
+  # second: k7 = k8 > 3.695).  hetform shows them beside its own exact numbers; they
+  # are never used to choose gains.
+  quoted_min_gains:
+    R1->R3: 0.9037378388935271
+    R4->R5: 3.695
