@@ -305,7 +305,8 @@ class Stability:
     tol : float
         Relative stability tolerance used.
     threshold : float
-        Absolute threshold ``tol * |A_red|_2`` the abscissa is compared with.
+        Absolute threshold the abscissa is compared with:
+        :func:`stability_threshold` of ``A_red``.
     equilibrium_residual : float
         ``max_i |u_i(target)| / max_e |k_e| L_e``.
     reasons : tuple of str
@@ -979,6 +980,19 @@ def _modes(formation: Formation, red: ReducedSystem, w: np.ndarray, V: np.ndarra
     return tuple(modes)
 
 
+def stability_threshold(A: np.ndarray, tol: float = STABILITY_RTOL) -> float:
+    """``tol * sqrt(|A|_1 |A|_inf)``: the absolute margin a spectral abscissa must clear.
+
+    ``sqrt(|A|_1 |A|_inf)`` bounds ``|A|_2`` from above and costs O(N^2), so
+    every module (this one, :mod:`hetform.synthesis`) can apply the same test to
+    every matrix it evaluates: stable iff ``spectral abscissa < -threshold``.
+    """
+    if A.size == 0:
+        return 0.0
+    a = np.abs(A)
+    return float(tol * np.sqrt(a.sum(axis=0).max() * a.sum(axis=1).max()))
+
+
 def stability(
     formation: Formation,
     target: np.ndarray | Sequence,
@@ -1073,11 +1087,10 @@ def stability(
         order = _sort_eigs(w)
         w, V = w[order], V[:, order]
         abscissa = float(w.real.max())
-        scale = float(np.linalg.norm(A, 2))
     else:
         w, V = np.zeros(0, complex), np.zeros((0, 0), complex)
-        abscissa, scale = float("-inf"), 0.0
-    threshold = tol * scale
+        abscissa = float("-inf")
+    threshold = stability_threshold(A, tol)
     spectral_ok = abscissa < -threshold
     if not spectral_ok:
         if abscissa <= threshold:

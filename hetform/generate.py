@@ -6,7 +6,12 @@ distance/bearing core, then one agent at a time joining either unilaterally
 leader or co-leader to the new agent and one from the new agent to another
 agent).  Every agent keeps at most two constraints, so the total DOF stays 2.
 Positions are drawn so that each new agent's two constraint directions are far
-from parallel (no degenerate shape).  Deterministic per seed.
+from parallel (no degenerate shape).  With ``certify`` (the default) every
+interconnection step is checked at the formation's gains (the new agent's
+block of the linearization only, :class:`hetform.synthesis._System`): not
+every interconnection admits a stabilizing gain, so a failing placement is
+redrawn, and after :data:`TRIES` failures the agent joins unilaterally, which
+is always stable.  Deterministic per seed.
 
 Complexity: O(n) expected (a bounded number of placement tries per agent).
 """
@@ -33,6 +38,7 @@ def grow(
     bearing_share: float = 0.5,
     spread: float = 10.0,
     gains: float | None = None,
+    certify: bool = True,
 ) -> Formation:
     """A random minimally persistent heterogeneous formation of ``n >= 2`` agents with its merge order.
 
@@ -50,7 +56,11 @@ def grow(
     spread : float
         Typical distance between neighbours.
     gains : float, optional
-        Gain put on every edge (None: no gains, to be synthesized).
+        Gain put on every edge (None: no gains, to be synthesized; the
+        certification then uses 1.0).
+    certify : bool
+        Redraw interconnection placements whose merged formation is not
+        stable at the gains (see the module docstring).
 
     Examples
     --------
@@ -69,47 +79,106 @@ def grow(
     pos[1] = [spread, 0.0]
     out = [1, 1] + [0] * (n - 2)  # out-degree so far
     edges: list[tuple[str, str]] = [(ids[0], ids[1]), (ids[1], ids[0])]
+    checker = _StepChecker(n, sensing, 1.0 if gains is None else gains) if certify else None
+    if checker is not None:
+        checker.add(pos[:2], [(0, 1), (1, 0)], [0, 1])
     for v in range(2, n):
         free = [a for a in range(v) if out[a] < 2]
         inter = bool(free) and rng.random() < interconnection_share
-        best = None
-        for t in range(TRIES):
-            if inter:
-                a = int(rng.choice(free))
-                others = [b for b in range(v) if b != a]
-                b = int(rng.choice(others))
-            else:
-                a, b = (int(x) for x in rng.choice(v, size=2, replace=False))
-            base = pos[[a, b]].mean(axis=0)
-            p = base + rng.normal(scale=spread, size=2)
-            u1 = p - pos[a]
-            u2 = p - pos[b]
-            if min(np.hypot(*u1), np.hypot(*u2)) < 0.2 * spread:
-                continue
-            # constraint directions of v: distance -> along the edge, bearing -> normal to it
-            d1 = _direction(u1, sensing[a] if inter else sensing[v])
-            d2 = _direction(u2, sensing[v])
-            s = abs(d1[0] * d2[1] - d1[1] * d2[0])
-            # and v, a, b far from collinear (else the shape is nearly degenerate globally)
-            s = min(s, abs(u1[0] * u2[1] - u1[1] * u2[0]) / (np.hypot(*u1) * np.hypot(*u2)))
-            if best is None or s > best[0]:
-                best = (s, a, b, p)
-            if s >= MIN_SIN or t == TRIES - 1:
+        for attempt in range(TRIES if inter and checker is not None else 1):
+            a, b, p = _place(rng, pos, v, inter, free, sensing, spread)
+            if checker is None or not inter:
                 break
-        assert best is not None
-        _, a, b, p = best
+            pos[v] = p
+            if checker.stable_with(pos[: v + 1], [(a, v), (v, b)], v):
+                break
+        else:
+            inter = False
+            a, b, p = _place(rng, pos, v, False, free, sensing, spread)
         pos[v] = p
         if inter:
+            new = [(a, v), (v, b)]
             edges += [(ids[a], ids[v]), (ids[v], ids[b])]
             out[a] += 1
             out[v] += 1
         else:
+            new = [(v, a), (v, b)]
             edges += [(ids[v], ids[a]), (ids[v], ids[b])]
             out[v] += 2
+        if checker is not None:
+            checker.add(pos[: v + 1], new, [v])
     agents = [(ids[i], sensing[i], (float(pos[i, 0]), float(pos[i, 1]))) for i in range(n)]
     es = [(a, b, None, gains) for a, b in edges]
     merge = [[ids[0], ids[1]]] + [[ids[i]] for i in range(2, n)]
     return make_formation(agents, es, name=f"grown-{n}-{seed}", merge=merge)
+
+
+def _place(rng: np.random.Generator, pos: np.ndarray, v: int, inter: bool, free: list[int],
+           sensing: list[str], spread: float) -> tuple[int, int, np.ndarray]:
+    """Two neighbours and a position for agent ``v`` (best of :data:`TRIES` draws)."""
+    best = None
+    for t in range(TRIES):
+        if inter:
+            a = int(rng.choice(free))
+            others = [b for b in range(v) if b != a]
+            b = int(rng.choice(others))
+        else:
+            a, b = (int(x) for x in rng.choice(v, size=2, replace=False))
+        base = pos[[a, b]].mean(axis=0)
+        p = base + rng.normal(scale=spread, size=2)
+        u1 = p - pos[a]
+        u2 = p - pos[b]
+        if min(np.hypot(*u1), np.hypot(*u2)) < 0.2 * spread:
+            continue
+        # constraint directions of v: distance -> along the edge, bearing -> normal to it
+        d1 = _direction(u1, sensing[a] if inter else sensing[v])
+        d2 = _direction(u2, sensing[v])
+        s = abs(d1[0] * d2[1] - d1[1] * d2[0])
+        # and v, a, b far from collinear (else the shape is nearly degenerate globally)
+        s = min(s, abs(u1[0] * u2[1] - u1[1] * u2[0]) / (np.hypot(*u1) * np.hypot(*u2)))
+        if best is None or s > best[0]:
+            best = (s, a, b, p)
+        if s >= MIN_SIN or t == TRIES - 1:
+            break
+    assert best is not None
+    _, a, b, p = best
+    return a, b, p
+
+
+class _StepChecker:
+    """Incremental stability check of a formation grown one agent at a time."""
+
+    def __init__(self, n: int, sensing: list[str], gain: float) -> None:
+        self.sensing = sensing
+        self.gain = gain
+        self.edges: list[tuple[int, int]] = []
+        self.cache: dict[frozenset[int], tuple[float, bool]] = {}
+
+    def _formation(self, pos: np.ndarray, edges: list[tuple[int, int]]) -> Formation:
+        agents = [(f"R{i + 1}", self.sensing[i], (float(p[0]), float(p[1])))
+                  for i, p in enumerate(pos)]
+        return make_formation(agents, [(f"R{a + 1}", f"R{b + 1}", None, self.gain)
+                                       for a, b in edges])
+
+    def _system(self, pos: np.ndarray, edges: list[tuple[int, int]], new: list[int],
+                cache: dict[frozenset[int], tuple[float, bool]]):  # type: ignore[no-untyped-def]
+        from hetform.dynamics import edge_blocks
+        from hetform.synthesis import _System
+
+        f = self._formation(pos, edges)
+        unit = edge_blocks(f, pos, np.ones(f.m))
+        dirty = frozenset(new) | {a for a, _ in edges[-2:]}
+        fixed = {k: self.gain for k in range(f.m)}
+        return _System(f, pos, list(range(f.n)), fixed, {}, unit, cache, dirty)
+
+    def stable_with(self, pos: np.ndarray, new_edges: list[tuple[int, int]], v: int) -> bool:
+        trial = dict(self.cache)
+        sysm = self._system(pos, self.edges + new_edges, [v], trial)
+        return bool(sysm.alpha_const < 0 and sysm.n_sinks == 1)
+
+    def add(self, pos: np.ndarray, new_edges: list[tuple[int, int]], new: list[int]) -> None:
+        self.edges = self.edges + new_edges
+        self._system(pos, self.edges, new, self.cache)
 
 
 def _direction(u: np.ndarray, kind: str) -> np.ndarray:

@@ -356,9 +356,9 @@ def generic_rigidity(formation: Formation) -> GenericRigidity:
     Greedy pass of :class:`MixedPebbleGame` over the edges in spec order
     [SW99]_; on pure formations this is Laman's count.  Edge direction does
     not matter for rigidity (it matters for persistence).  Cost ``O(n m)``
-    worst case; measured 0.02 s for a 1,000-agent minimally rigid
-    heterogeneous formation built by 0-extensions (0.25 s for 10,000 agents),
-    Python 3.11.
+    worst case.  Measured once (Python 3.11): 0.016 s for a 1,000-agent
+    minimally rigid heterogeneous formation built by 0-extensions (0.21 s for
+    10,000 agents; 0.15 s for 1,000 agents with 4,000 extra random edges).
 
     Examples
     --------

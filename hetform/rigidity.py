@@ -696,7 +696,8 @@ def construction_rank(
     number of singular blocks).  The substitution multiplies by ``D_k^{-1}``,
     so errors grow with ``1 / min_block_ratio``.
 
-    Measured: 0.03 s for 1,000 agents, 0.3 s for 10,000 (Python 3.11, numpy 2.4).
+    Measured once: 0.03 s for 1,000 agents, 0.26 s for 10,000 (Python 3.11,
+    numpy 2.4).
     """
     p = _positions(formation, positions)
     n = formation.n
@@ -874,9 +875,11 @@ def infinitesimal_rigidity(
     come from the full SVD's right singular vectors (only computed when the
     shape is not rigid) with the trivial motions projected out.
 
-    Measured (Python 3.11, numpy 2.4, 2 cores): 1,000-agent minimally rigid
-    heterogeneous formation, ``"svd"`` 0.6 s (rigid; 2.5 s if not rigid, for
-    the full SVD), ``"construction"`` 0.05 s.
+    Measured once (Python 3.11, numpy 2.4 / OpenBLAS, 2 cores, otherwise idle):
+    1,000-agent minimally rigid heterogeneous formation, ``"svd"`` 1.5 s when
+    rigid (singular values only) and 2.4 s with one edge removed (full SVD for
+    the kernel); ``"construction"`` 0.05 s (0.6 s for 10,000 agents).  On an
+    oversubscribed machine the dense SVD can be several times slower.
 
     Examples
     --------

@@ -40,7 +40,14 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, minimize, minimize_scalar
 
-from hetform.dynamics import Stability, edge_blocks, lyapunov_certificate, stability
+from hetform.dynamics import STABILITY_RTOL as DYN_STABILITY_RTOL
+from hetform.dynamics import (
+    Stability,
+    edge_blocks,
+    lyapunov_certificate,
+    stability,
+    stability_threshold,
+)
 from hetform.model import (
     BEARING_ONLY,
     DISTANCE_ONLY,
@@ -53,13 +60,14 @@ from hetform.structure import MergeResult, MergeStep
 #: Default gain search range ``[lo, hi]`` (spec ``design.gain_range`` or ``--gain-range`` override).
 SEARCH_RANGE = (1e-3, 1e3)
 #: Log-spaced grid points over the search range that bracket the roots.
-GRID_POINTS = 64
+GRID_POINTS = 31
 #: Relative precision to which every interval end is refined (``brentq`` ``rtol``).
 ROOT_RTOL = 1e-12
 #: Blocks up to this many coordinates also get the exact algebraic crossing points.
 KRON_LIMIT = 24
-#: Stability threshold: ``alpha(k) < -STABILITY_RTOL * |A(k)|_inf`` counts as stable.
-STABILITY_RTOL = 1e-9
+#: Stability threshold: ``alpha(k) < -stability_threshold(A(k))`` counts as stable, the
+#: same relative tolerance as :mod:`hetform.dynamics` uses.
+STABILITY_RTOL = DYN_STABILITY_RTOL
 #: The default gain rule keeps a chosen gain at least this factor inside a finite
 #: end of its stabilizing interval (``k >= SAFETY * low`` and ``k <= high / SAFETY``).
 SAFETY = 1.5
@@ -67,7 +75,10 @@ SAFETY = 1.5
 #: constraint directions below this.
 DEGENERATE_SIN = 1e-6
 #: Lemma 4 is evaluated (dense, on the whole merged formation) up to this many agents.
-PAPER_LIMIT = 120
+PAPER_LIMIT = 60
+#: Grid of the Lemma 4 level set (its margin is not a spectral abscissa, so there are no
+#: algebraic crossing points to add: a finer grid instead).
+PAPER_GRID = 121
 #: Margins are computed per edge up to this many edges, per step group above.
 MARGIN_EDGE_LIMIT = 400
 
@@ -197,7 +208,8 @@ def _alpha(A: np.ndarray) -> float:
 
 
 def _eps(A: np.ndarray) -> float:
-    return STABILITY_RTOL * max(float(np.abs(A).sum(axis=1).max()) if A.size else 0.0, 1e-300)
+    """The stability margin of :func:`hetform.dynamics.stability_threshold` (same test everywhere)."""
+    return max(stability_threshold(A, STABILITY_RTOL), 1e-300)
 
 
 def _kron_sum(A: np.ndarray) -> np.ndarray:
@@ -266,6 +278,15 @@ class _System:
                  if all(comp_of[h] == ci for a in c for h in g.successors(a))]
         # one sink carries the trivial motions (a rigid formation has exactly one)
         main_sink = max(sinks, key=lambda ci: (len(comps[ci]), -ci)) if sinks else -1
+        self.n_sinks = len(sinks)
+        if (self.cls in (DISTANCE_ONLY, BEARING_ONLY) and main_sink >= 0
+                and len(comps[main_sink]) == 1 and len(agents) > 1):
+            # A pure formation whose sink is one agent (a leader): the rotation (or
+            # scaling) about it moves other components, so its zero eigenvalue is not in
+            # the sink's block.  Treat the formation as one block (exact, O(n^3)).
+            comps = [list(range(len(agents)))]
+            comp_of = {a: 0 for a in comps[0]}
+            main_sink = 0
         changing = {loc[formation.edges[k].tail] for k in free}
         rows_of: dict[int, list[int]] = {}
         for k in edges:
@@ -273,7 +294,6 @@ class _System:
         self.blocks: list[_Block] = []
         self.alpha_const = -math.inf
         self.const_ok = True
-        self.n_sinks = len(sinks)
         pos = target[agents]
         for ci, c in enumerate(comps):
             key = frozenset(agents[a] for a in c)
@@ -304,6 +324,8 @@ class _System:
                 continue
             a = _alpha(A0)
             ok = a < -_eps(A0) if A0.size else True
+            if A0.size and not ok:
+                a = max(a, 0.0) if a > -_eps(A0) else a
             if ok and certify and A0.size:
                 ok = bool(lyapunov_certificate(A0).valid)
             if cache is not None:
@@ -336,14 +358,27 @@ class _System:
             a = max(a, _alpha(b.A0 + k * b.A1))
         return a
 
-    def margin_fn(self, r: float) -> Callable[[float], float]:
-        """``f(k) < 0`` iff every non-trivial eigenvalue has real part below ``-r`` (with eps)."""
-        def f(k: float) -> float:
-            worst = self.alpha_const + r
+    def margin_fn(self, r: float, eps: bool = True) -> Callable[[float], float]:
+        """``f(k) < 0`` iff every non-trivial eigenvalue has real part below ``-r``.
+
+        With ``eps`` the margin of :func:`hetform.dynamics.stability_threshold`
+        is required too (used to classify segments as stable); without it,
+        ``f`` is ``alpha(k) + r`` exactly (used to locate interval ends).
+        """
+        def both(k: float) -> tuple[float, float]:
+            worst = exact = self.alpha_const + r
             for b in self.blocks:
                 A = b.A0 + k * b.A1
-                worst = max(worst, _alpha(A) + r + _eps(A))
-            return worst
+                a = _alpha(A) + r
+                exact = max(exact, a)
+                worst = max(worst, a + _eps(A))
+            return worst, exact
+
+        def f(k: float) -> float:
+            return both(k)[0 if eps else 1]
+
+        f.both = both  # type: ignore[attr-defined]
+        f.exact = (lambda k: both(k)[1]) if eps else None  # type: ignore[attr-defined]
         return f
 
     def stable_as_k_to_zero(self) -> bool | None:
@@ -403,28 +438,52 @@ def level_set(f: Callable[[float], float], lo: float, hi: float,
     segment; each change of sign is refined by Brent's method to relative
     precision :data:`ROOT_RTOL`.  An end at ``lo`` or ``hi`` is reported as None.
     """
-    xs = sorted(set(np.geomspace(lo, hi, grid).tolist()) | {x for x in extra if lo < x < hi})
-    # refine near the exact candidates so that a short interval between two is tested
-    mids = [math.sqrt(a * b) for a, b in zip(xs[:-1], xs[1:])]
-    pts = [lo] + mids + [hi]
-    vals = [f(x) for x in pts]
-    neg = [v < 0 for v in vals]
+    xs = sorted(set(np.geomspace(lo, hi, grid).tolist()))
+    cands: list[float] = []
+    for x in sorted(x for x in extra if lo < x < hi):  # merge near-duplicate candidates
+        if not cands or x > cands[-1] * (1 + 1e-9):
+            cands.append(x)
+    # an exact crossing candidate splits its grid segment: test both sides of it
+    mids = [math.sqrt(a * b) for a, b in zip(cands[:-1], cands[1:])]
+    pts = sorted(set(xs) | set(cands) | set(mids) | {x * (1 + 1e-7) for x in cands}
+                 | {x * (1 - 1e-7) for x in cands})
+    both = getattr(f, "both", None)
+    pairs = [both(x) for x in pts] if both is not None else [(f(x), f(x)) for x in pts]
+    neg = [v < 0 for v, _ in pairs]
+    ex = [e for _, e in pairs]
     out: list[Interval] = []
     start: float | None = None
     inside = False
     for i, x in enumerate(pts):
         if neg[i] and not inside:
             inside = True
-            start = None if i == 0 else _root(f, pts[i - 1], x)
+            start = None if i == 0 else _end(f, pts, ex, i)
         elif not neg[i] and inside:
             inside = False
-            out.append(Interval(start, _root(f, pts[i - 1], x)))
+            out.append(Interval(start, _end(f, pts, ex, i)))
     if inside:
         out.append(Interval(start, None))
     return tuple(out)
 
 
+def _end(f: Callable[[float], float], pts: list[float], ex: list[float], i: int) -> float:
+    """The interval end between ``pts[i-1]`` and ``pts[i]`` (where the classification flips).
+
+    It is the root of the exact margin ``alpha(k) + r`` nearest to that bracket
+    (within six points; the stability tolerance only decides which
+    segments count as stable), else the root of the classifying function.
+    """
+    exact = getattr(f, "exact", None)
+    if exact is not None:
+        for j in sorted(range(max(1, i - 6), min(len(pts), i + 7)), key=lambda j: abs(j - i)):
+            a, b = ex[j - 1], ex[j]
+            if a != 0.0 and b != 0.0 and (a < 0) != (b < 0):
+                return _root(exact, pts[j - 1], pts[j])
+    return _root(f, pts[i - 1], pts[i])
+
+
 def _root(f: Callable[[float], float], a: float, b: float) -> float:
+    """A root of ``f`` in ``[a, b]`` by Brent's method on log k (``b`` if no sign change)."""
     fa, fb = f(a), f(b)
     if fa == 0.0:
         return a
@@ -499,7 +558,7 @@ def _paper_condition(formation: Formation, target: np.ndarray, step: MergeStep,
             return 1.0
         return (rhs - lhs) / max(abs(lhs), abs(rhs), 1e-300)
 
-    intervals = level_set(f, lo, hi) if free else ()
+    intervals = level_set(f, lo, hi, grid=PAPER_GRID) if free else ()
     probe = chosen if chosen is not None else math.sqrt(lo * hi)
     ok, why, lhs, rhs = parts(probe)
     name = formation.agents[anchor].id
@@ -622,7 +681,8 @@ def synthesize(
             status, kmin = "none", None
         elif intervals[0].low is not None:
             status, kmin = "boundary", intervals[0].low
-        elif sysm.stable_as_k_to_zero():
+        elif sysm.stable_as_k_to_zero() and all(
+                sysm.margin_fn(0.0)(lo * 10.0**-j) < 0 for j in (1, 2, 3)):
             # stable at the bottom of the range and, to first order, for every smaller k
             status, kmin = "zero", 0.0
             if st.case == "unilateral" and len(st.agents) == 1:
@@ -691,9 +751,10 @@ def synthesize(
                   if formation.edge_key(formation.edges[k]) in quoted), None)
         if q is not None:
             paper = PaperCondition(**{**paper.__dict__, "quoted": float(q)})
+        here = next((iv for iv in intervals if gk is not None and iv.contains(gk)), None)
         for k in new:
-            step_intervals[k] = next((iv for iv in intervals if gk is not None
-                                      and iv.contains(gk)), Interval(None, None))
+            if here is not None:  # no entry: the step's gain is not stabilizing
+                step_intervals[k] = here
         steps.append(StepGains(
             index=si, agents=st.agents, case=st.case, edges=tuple(new),
             free_edges=tuple(free), weights=tuple(free.values()),
@@ -719,7 +780,11 @@ def synthesize(
                 "the final formation is not certified stable with these gains: "
                 + "; ".join(final.reasons)))
     marg: list[Margin] = []
-    if margins and final is not None:
+    if margins and final is not None and not final.stable:
+        findings.append(Finding(
+            "gains-no-margins", "info",
+            "no gain margins: the final formation is not stable at these gains"))
+    if margins and final is not None and final.stable:
         marg = _margins(formation, target, unit, merge, np.array(gains, float), lo, hi,
                         step_intervals, per_edge or m <= MARGIN_EDGE_LIMIT)
         for mg in marg:
@@ -826,13 +891,16 @@ def _margins(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: 
     else:
         groups = [list(s.edges) for s in merge.steps if s.edges]
     out: list[Margin] = []
+    eig_cache: dict = {}  # type: ignore[type-arg]  # one eigendecomposition per block
     for grp in groups:
         k0 = float(gains[grp[0]])
         free = {k: float(gains[k]) / k0 for k in grp}
         sysm = _final_system(formation, target, unit, gains, free)
-        ivs = level_set(sysm.margin_fn(0.0), lo, hi, sysm.breakpoints(0.0, lo, hi))
-        fin = next((iv for iv in ivs if iv.contains(k0)), Interval(k0, k0))
-        fin = Interval(fin.low, fin.high)
+        fin_or_none = _rank1_margin(sysm, k0, lo, hi, eig_cache) if len(grp) == 1 else None
+        if fin_or_none is None:
+            ivs = level_set(sysm.margin_fn(0.0), lo, hi, sysm.breakpoints(0.0, lo, hi))
+            fin_or_none = next((iv for iv in ivs if iv.contains(k0)), Interval(k0, k0))
+        fin = fin_or_none
         at_step = step_intervals.get(grp[0])
         crit = False
         if at_step is not None:
@@ -843,6 +911,75 @@ def _margins(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: 
             crit = narrower_low or narrower_high
         out.append(Margin(tuple(grp), k0, fin, at_step, crit))
     return out
+
+
+def _rank1_margin(sysm: _System, k0: float, lo: float, hi: float,
+                  eig_cache: dict | None = None) -> Interval | None:  # type: ignore[type-arg]
+    """Stabilizing interval around ``k0`` of a gain entering as a rank-1 term (Nyquist test).
+
+    At the target an edge's block ``M_e`` has rank 1, so ``A(k) = A* + (k - k0) b c^T``
+    with ``A* = A(k0)``.  ``s`` (not an eigenvalue of ``A*``) is an eigenvalue of
+    ``A(k)`` iff ``(k - k0) G(s) = 1``, ``G(s) = c^T (s I - A*)^-1 b``.  An
+    eigenvalue crosses the imaginary axis at ``i w`` exactly when ``G(i w)`` is
+    real, at the gain ``k0 + 1 / G(i w)``: the classical gain margin.  ``G`` is
+    evaluated from one eigendecomposition of ``A*`` (O(N^3) once, then O(N) per
+    frequency), its real crossings are found on a log grid of frequencies and
+    refined by Brent's method, and the interval ends are re-checked with direct
+    eigenvalues just inside and outside.  Returns None (caller falls back to
+    :func:`level_set`) when the term is not rank 1 or the re-check fails.
+    """
+    if len(sysm.blocks) != 1 or sysm.alpha_const >= 0:
+        return None
+    blk = sysm.blocks[0]
+    A1 = blk.A1
+    # rank-1 factors from the largest entry: A1 = col_j row_i^T / A1[i, j]
+    i, j = np.unravel_index(int(np.argmax(np.abs(A1))), A1.shape)
+    if A1[i, j] == 0:
+        return None
+    bvec, cvec = A1[:, j] / A1[i, j], A1[i, :].copy()
+    if np.abs(A1 - np.outer(bvec, cvec)).max() > 1e-10 * abs(A1[i, j]):
+        return None
+    A_star = blk.A0 + k0 * A1
+    key = (A_star.shape, A_star.tobytes())
+    if eig_cache is not None and key in eig_cache:
+        lam, V, Vinv = eig_cache[key]
+    else:
+        lam, V = np.linalg.eig(A_star)
+        if np.max(lam.real) >= 0 or np.linalg.cond(V) > 1e10:
+            return None
+        Vinv = np.linalg.inv(V)
+        if eig_cache is not None:
+            eig_cache[key] = (lam, V, Vinv)
+    coeff = (cvec @ V) * (Vinv @ bvec)
+
+    def G(w: np.ndarray) -> np.ndarray:
+        return np.sum(coeff[None, :] / (1j * w[:, None] - lam[None, :]), axis=1)
+
+    scale = float(np.max(np.abs(lam))) or 1.0
+    ws = np.geomspace(1e-6 * scale, 1e4 * scale, 2000)
+    gi = G(ws).imag
+    roots = [0.0]
+    for a, b_, fa, fb in zip(ws[:-1], ws[1:], gi[:-1], gi[1:]):
+        if fa == 0.0:
+            roots.append(float(a))
+        elif (fa < 0) != (fb < 0):
+            roots.append(float(brentq(lambda w: float(G(np.array([w]))[0].imag), a, b_,
+                                      xtol=1e-15, rtol=1e-13)))
+    ks = []
+    for w in roots:
+        gv = complex(G(np.array([w]))[0])
+        if gv != 0 and abs(gv.imag) <= 1e-8 * abs(gv):
+            ks.append(k0 + 1.0 / gv.real)
+    low = max((k for k in ks if 0 < k < k0), default=None)
+    high = min((k for k in ks if k > k0), default=None)
+    f = sysm.margin_fn(0.0)
+    for end, out in ((low, 1 - 1e-4), (high, 1 + 1e-4)):
+        if end is None:
+            continue
+        if not (f(math.sqrt(end * k0)) < 0 <= f(end * out)):
+            return None  # re-check failed: let the caller use the level set
+    return Interval(None if low is None or low <= lo else low,
+                    None if high is None or high >= hi else high)
 
 
 def _maximize(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: MergeResult,
