@@ -75,7 +75,7 @@ SAFETY = 1.5
 #: constraint directions below this.
 DEGENERATE_SIN = 1e-6
 #: Lemma 4 is evaluated (dense, on the whole merged formation) up to this many agents.
-PAPER_LIMIT = 60
+PAPER_LIMIT = 40
 #: Grid of the Lemma 4 level set (its margin is not a spectral abscissa, so there are no
 #: algebraic crossing points to add: a finer grid instead).
 PAPER_GRID = 121
@@ -871,9 +871,16 @@ def _degenerate_step(formation: Formation, target: np.ndarray, st: MergeStep) ->
 
 
 def _final_system(formation: Formation, target: np.ndarray, unit: np.ndarray,
-                  gains: np.ndarray, free: dict[int, float]) -> _System:
+                  gains: np.ndarray, free: dict[int, float],
+                  cache: dict[frozenset[int], tuple[float, bool]] | None = None) -> _System:
+    """The final formation with the ``free`` edges' gain as the variable.
+
+    ``cache`` lets calls for different edges at the same gains share the blocks
+    that do not contain a free edge's tail.
+    """
     fixed = {k: float(gains[k]) for k in range(formation.m) if k not in free}
-    return _System(formation, target, list(range(formation.n)), fixed, free, unit, None)
+    dirty = frozenset(formation.edges[k].tail for k in free)
+    return _System(formation, target, list(range(formation.n)), fixed, free, unit, cache, dirty)
 
 
 def _final_alpha(formation: Formation, target: np.ndarray, unit: np.ndarray,
@@ -892,10 +899,11 @@ def _margins(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: 
         groups = [list(s.edges) for s in merge.steps if s.edges]
     out: list[Margin] = []
     eig_cache: dict = {}  # type: ignore[type-arg]  # one eigendecomposition per block
+    block_cache: dict[frozenset[int], tuple[float, bool]] = {}
     for grp in groups:
         k0 = float(gains[grp[0]])
         free = {k: float(gains[k]) / k0 for k in grp}
-        sysm = _final_system(formation, target, unit, gains, free)
+        sysm = _final_system(formation, target, unit, gains, free, block_cache)
         fin_or_none = _rank1_margin(sysm, k0, lo, hi, eig_cache) if len(grp) == 1 else None
         if fin_or_none is None:
             ivs = level_set(sysm.margin_fn(0.0), lo, hi, sysm.breakpoints(0.0, lo, hi))
