@@ -29,6 +29,7 @@ EXIT_OK, EXIT_FINDINGS, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 
 app = typer.Typer(
     add_completion=False,
+    pretty_exceptions_enable=False,
     no_args_is_help=True,
     help="Design and certification of formations with heterogeneous (distance / bearing) sensing.",
 )
@@ -78,7 +79,8 @@ def _console() -> Console:
 
 
 def _err(msg: str) -> None:
-    Console(stderr=True).print(f"hetform: {msg}", style="red", highlight=False, markup=False)
+    Console(stderr=True, soft_wrap=True).print(f"hetform: {msg}", style="red", highlight=False,
+                                               markup=False)
 
 
 @app.command()
@@ -150,24 +152,15 @@ def gains(
 
 
 def main() -> None:
-    """Console-script entry point: never lets a traceback reach the user."""
+    """Console-script entry point: never lets a traceback reach the user.
+
+    typer/click handle usage errors themselves (exit 2) and ``typer.Exit``; any
+    other exception is an internal error (exit 3), reported in one line.
+    """
     try:
-        rc = app(standalone_mode=False)
-    except typer.Exit as exc:  # normal termination with a code
-        sys.exit(exc.exit_code)
+        app()
     except SystemExit:
         raise
     except Exception as exc:  # noqa: BLE001 - last line of defence
-        import click
-
-        if isinstance(exc, click.exceptions.UsageError):
-            exc.show()
-            sys.exit(EXIT_USAGE)
-        if isinstance(exc, click.exceptions.Abort):
-            sys.exit(EXIT_USAGE)
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            sys.exit(EXIT_USAGE)
         _err(f"internal error: {type(exc).__name__}: {exc} (please report this)")
         sys.exit(EXIT_INTERNAL)
-    sys.exit(rc if isinstance(rc, int) else EXIT_OK)

@@ -61,6 +61,8 @@ from hetform.structure import MergeResult, MergeStep
 SEARCH_RANGE = (1e-3, 1e3)
 #: Log-spaced grid points over the search range that bracket the roots.
 GRID_POINTS = 31
+#: Grid used when every changing block has exact crossing candidates (one per decade).
+COARSE_GRID = 7
 #: Relative precision to which every interval end is refined (``brentq`` ``rtol``).
 ROOT_RTOL = 1e-12
 #: Blocks up to this many coordinates also get the exact algebraic crossing points.
@@ -422,11 +424,120 @@ class _System:
             del nonzero
         return True
 
-    def breakpoints(self, r: float, lo: float, hi: float) -> list[float]:
+    def breakpoints(self, r: float, lo: float, hi: float) -> tuple[list[float], bool]:
+        """Candidate gains where an eigenvalue may cross ``Re = -r``, and whether they are
+        complete (every block covered by an exact method), so a coarse grid suffices."""
         pts: list[float] = []
+        complete = True
         for b in self.blocks:
-            pts.extend(_algebraic_crossings(b.A0, b.A1, r, lo, hi))
-        return pts
+            if b.A0.shape[0] <= KRON_LIMIT:
+                pts.extend(_algebraic_crossings(b.A0, b.A1, r, lo, hi))
+            else:
+                more = _nyquist_crossings(b.A0, b.A1, r, lo, hi)
+                if more is None:
+                    complete = False
+                else:
+                    pts.extend(more)
+        return pts, complete
+
+
+def _level_set(sysm: _System, r: float, lo: float, hi: float) -> tuple[Interval, ...]:
+    """:func:`level_set` of a system's margin, with its exact crossing candidates.
+
+    When every changing block has exact candidates (algebraic for small blocks, the
+    Nyquist test for large ones) a coarse grid of :data:`COARSE_GRID` points is enough;
+    otherwise the full :data:`GRID_POINTS` grid is used.
+    """
+    extra, complete = sysm.breakpoints(r, lo, hi)
+    return level_set(sysm.margin_fn(r), lo, hi, extra,
+                     grid=COARSE_GRID if complete else GRID_POINTS)
+
+
+def _nyquist_crossings(A0: np.ndarray, A1: np.ndarray, r: float, lo: float,
+                       hi: float) -> list[float] | None:
+    """Gains where an eigenvalue of ``A0 + k A1`` crosses ``Re = -r``, for ``rank A1 <= 2``.
+
+    With a reference gain ``k_r`` and ``A_r = A0 + k_r A1``, write ``A1 = U W``
+    (``U`` orthonormal, N x q) and ``G(s) = W (s I - A_r)^-1 U`` (q x q): ``s`` is an
+    eigenvalue of ``A(k_r + d)`` iff ``det(I - d G(s)) = 0``.  On ``s = -r + i w``, a
+    real ``d`` needs, for q = 1, ``Im G = 0`` (then ``d = 1/G``); for q = 2, with
+    ``t = tr G`` and ``D = det G``, ``d = Im t / Im D`` and ``1 - d Re t + d^2 Re D = 0``.
+    The roots in ``w`` are bracketed on a log grid and refined by Brent's method; ``w = 0``
+    is solved directly.  One eigendecomposition of ``A_r`` (O(N^3)), then O(N) per
+    frequency.  Returns None when it does not apply (rank above 2, ill-conditioned
+    eigenvectors); the caller then uses the full grid.
+    """
+    n = A0.shape[0]
+    rng = np.random.default_rng(0)
+    Y = A1 @ rng.normal(size=(n, 4))
+    uy, sy, _ = np.linalg.svd(Y, full_matrices=False)
+    q = int(np.sum(sy > 1e-10 * max(sy[0], 1e-300)))
+    if q == 0:
+        return []
+    if q > 2:
+        return None
+    U = uy[:, :q]
+    W = U.T @ A1
+    if np.abs(A1 - U @ W).max() > 1e-9 * np.abs(A1).max():
+        return None
+    k_r = math.sqrt(lo * hi)
+    Ar = A0 + k_r * A1
+    lam, V = np.linalg.eig(Ar)
+    if np.linalg.cond(V) > 1e10:
+        return None
+    L = W @ V  # q x N
+    R = np.linalg.solve(V, U)  # N x q
+
+    def G(w: np.ndarray) -> np.ndarray:  # (len(w), q, q)
+        inv = 1.0 / ((-r + 1j * w)[:, None] - lam[None, :])
+        return np.einsum("an,wn,nb->wab", L, inv, R)
+
+    def deltas(w: float) -> list[float]:
+        g = G(np.array([w]))[0]
+        if q == 1:
+            return [1.0 / g[0, 0].real] if g[0, 0] != 0 else []
+        t, dd = np.trace(g), np.linalg.det(g)
+        if w == 0.0:
+            roots = np.roots([dd.real, -t.real, 1.0]) if dd.real != 0 else (
+                [1.0 / t.real] if t.real != 0 else [])
+            return [float(x.real) for x in np.atleast_1d(roots) if abs(x.imag) < 1e-9 * abs(x)]
+        if dd.imag == 0:
+            return []
+        return [float(t.imag / dd.imag)]
+
+    def F(w: float) -> float:
+        g = G(np.array([w]))[0]
+        if q == 1:
+            return float(g[0, 0].imag)
+        t, dd = np.trace(g), np.linalg.det(g)
+        if dd.imag == 0:
+            return math.inf
+        d = t.imag / dd.imag
+        return float(1.0 - d * t.real + d * d * dd.real)
+
+    scale = float(np.max(np.abs(lam))) or 1.0
+    ws = np.geomspace(1e-6 * scale, 1e4 * scale, 2000)
+    gs = G(ws)
+    if q == 1:
+        vals = gs[:, 0, 0].imag
+    else:
+        t = gs[:, 0, 0] + gs[:, 1, 1]
+        dd = gs[:, 0, 0] * gs[:, 1, 1] - gs[:, 0, 1] * gs[:, 1, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = t.imag / dd.imag
+            vals = 1.0 - d * t.real + d * d * dd.real
+    out = [k_r + d for d in deltas(0.0)]
+    for a, b, fa, fb in zip(ws[:-1], ws[1:], vals[:-1], vals[1:]):
+        if np.isfinite(fa) and np.isfinite(fb) and (fa < 0) != (fb < 0):
+            Fa, Fb = F(float(a)), F(float(b))
+            if not (math.isfinite(Fa) and math.isfinite(Fb)) or (Fa < 0) == (Fb < 0):
+                continue  # a pole of F, or rounding: no crossing bracketed here
+            w = float(brentq(F, a, b, xtol=1e-15, rtol=1e-13))
+            for d in deltas(w):
+                g = G(np.array([w]))[0]
+                if abs(np.linalg.det(np.eye(q) - d * g)) < 1e-6:  # a root, not a pole of F
+                    out.append(k_r + d)
+    return [k for k in out if lo < k < hi]
 
 
 def level_set(f: Callable[[float], float], lo: float, hi: float,
@@ -463,7 +574,9 @@ def level_set(f: Callable[[float], float], lo: float, hi: float,
             out.append(Interval(start, _end(f, pts, ex, i)))
     if inside:
         out.append(Interval(start, None))
-    return tuple(out)
+    # an interval that refines to (almost) a point is a touch of the threshold, not a set
+    return tuple(iv for iv in out if iv.low is None or iv.high is None
+                 or iv.high > iv.low * (1 + 1e-9))
 
 
 def _end(f: Callable[[float], float], pts: list[float], ex: list[float], i: int) -> float:
@@ -483,14 +596,19 @@ def _end(f: Callable[[float], float], pts: list[float], ex: list[float], i: int)
 
 
 def _root(f: Callable[[float], float], a: float, b: float) -> float:
-    """A root of ``f`` in ``[a, b]`` by Brent's method on log k (``b`` if no sign change)."""
-    fa, fb = f(a), f(b)
+    """A root of ``f`` in ``[a, b]`` by Brent's method on log k (``b`` if no sign change).
+
+    The signs are taken from the very function Brent's method evaluates
+    (``f(exp(log k))``, which can differ from ``f(k)`` in the last bit).
+    """
+    g = lambda t: f(math.exp(t))  # noqa: E731 - log scale: gains span decades
+    la, lb = math.log(a), math.log(b)
+    fa, fb = g(la), g(lb)
     if fa == 0.0:
         return a
     if fb == 0.0 or (fa < 0) == (fb < 0):
         return b
-    g = lambda t: f(math.exp(t))  # noqa: E731 - log scale: gains span decades
-    return float(math.exp(brentq(g, math.log(a), math.log(b), rtol=ROOT_RTOL, xtol=1e-14)))
+    return float(math.exp(brentq(g, la, lb, rtol=ROOT_RTOL, xtol=1e-14)))
 
 
 # --------------------------------------------------------------- the paper
@@ -676,7 +794,7 @@ def synthesize(
                                    a, bool(done.const_ok and a < 0 and done.n_sinks == 1),
                                    sysm.size))
             continue
-        intervals = level_set(sysm.margin_fn(0.0), lo, hi, sysm.breakpoints(0.0, lo, hi))
+        intervals = _level_set(sysm, 0.0, lo, hi)
         if not intervals:
             status, kmin = "none", None
         elif intervals[0].low is not None:
@@ -697,8 +815,7 @@ def synthesize(
         kmr = best_rate = best_k = None
         rate_intervals: tuple[Interval, ...] = ()
         if min_rate is not None:
-            rate_intervals = level_set(sysm.margin_fn(min_rate), lo, hi,
-                                       sysm.breakpoints(min_rate, lo, hi))
+            rate_intervals = _level_set(sysm, min_rate, lo, hi)
             if rate_intervals:
                 kmr = rate_intervals[0].low if rate_intervals[0].low is not None else lo
             else:
@@ -731,6 +848,14 @@ def synthesize(
         else:
             source = "spec"
             gk = float(gains[new[0]])  # type: ignore[arg-type]
+            if min_rate is not None and rate_intervals and not any(
+                    iv.contains(gk) for iv in rate_intervals):
+                findings.append(Finding(
+                    "gains-min-rate", "error",
+                    f"{label}: the spec's gains give decay rate {-sysm.alpha(gk):.4g}, below the "
+                    f"required {min_rate:g}; gains of {formation.edge_key(formation.edges[new[0]])}"
+                    f" (others scaled with it) that reach it: "
+                    f"{_fmt_intervals(rate_intervals, lo, hi)}"))
             if not any(iv.contains(gk) for iv in intervals):
                 findings.append(Finding(
                     "gains-unstable", "error",
@@ -906,7 +1031,7 @@ def _margins(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: 
         sysm = _final_system(formation, target, unit, gains, free, block_cache)
         fin_or_none = _rank1_margin(sysm, k0, lo, hi, eig_cache) if len(grp) == 1 else None
         if fin_or_none is None:
-            ivs = level_set(sysm.margin_fn(0.0), lo, hi, sysm.breakpoints(0.0, lo, hi))
+            ivs = _level_set(sysm, 0.0, lo, hi)
             fin_or_none = next((iv for iv in ivs if iv.contains(k0)), Interval(k0, k0))
         fin = fin_or_none
         at_step = step_intervals.get(grp[0])

@@ -86,6 +86,13 @@ def with_gains(text: str, gains: Sequence[float | None]) -> str:
     return out
 
 
+def _umask_mode() -> int:
+    """``0o666`` less the process umask: the mode a plainly created file would get."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def write_spec(source_text: str, gains: Sequence[float | None], out_path: str | os.PathLike[str],
                *, source_path: str | os.PathLike[str] | None = None,
                overwrite_input: bool = False, rtol: float = 1e-6) -> Path:
@@ -113,6 +120,7 @@ def write_spec(source_text: str, gains: Sequence[float | None], out_path: str | 
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     try:
+        os.chmod(tmp, _umask_mode())
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
         os.replace(tmp, out)
@@ -131,6 +139,7 @@ def write_text_atomic(text: str, out_path: str | os.PathLike[str]) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     try:
+        os.chmod(tmp, _umask_mode())
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
         os.replace(tmp, out)
