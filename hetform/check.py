@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hetform.dynamics import Stability, stability
 from hetform.model import Finding, Formation
 from hetform.pebble import GenericRigidity, generic_rigidity
 from hetform.rigidity import InfinitesimalRigidity, infinitesimal_rigidity, rigidity_matrix
@@ -20,7 +21,6 @@ from hetform.shape import LSQ_STARTS, ShapeResult, realize
 from hetform.spec import load_spec, load_spec_text
 from hetform.structure import MergeResult, Persistence, merge_order, persistence
 from hetform.synthesis import GainsResult, Interval, StepStability, certify_steps, synthesize
-from hetform.dynamics import Stability, stability
 
 #: Relative singular-value tolerance of the rank test at the target shape.
 RANK_TOL = 1e-9
@@ -74,8 +74,9 @@ def _sorted_findings(findings: list[Finding]) -> tuple[Finding, ...]:
     )
 
 
-def check_formation(formation: Formation, *, rank_tol: float = RANK_TOL,
-                    path: str | None = None) -> FileReport:
+def check_formation(
+    formation: Formation, *, rank_tol: float = RANK_TOL, path: str | None = None
+) -> FileReport:
     """Run every structural verdict on a loaded formation.
 
     Parameters
@@ -123,9 +124,13 @@ def check_formation(formation: Formation, *, rank_tol: float = RANK_TOL,
     )
 
 
-def _stability(formation: Formation, gen: GenericRigidity, shape: ShapeResult,
-               mer: MergeResult, findings: list[Finding]
-               ) -> tuple[Stability | None, tuple[Stability, ...], tuple[StepStability, ...]]:
+def _stability(
+    formation: Formation,
+    gen: GenericRigidity,
+    shape: ShapeResult,
+    mer: MergeResult,
+    findings: list[Finding],
+) -> tuple[Stability | None, tuple[Stability, ...], tuple[StepStability, ...]]:
     """When every edge has a gain: certify each merge step, the final formation, and
     every enumerated realization (the formation may converge to a shape not drawn)."""
     if formation.m == 0 or any(e.gain is None for e in formation.edges):
@@ -135,32 +140,46 @@ def _stability(formation: Formation, gen: GenericRigidity, shape: ShapeResult,
     gains = [float(e.gain) for e in formation.edges]  # type: ignore[arg-type]
     stab = stability(formation, shape.positions, gains)
     if not stab.certified:
-        findings.append(Finding(
-            "stability-final", "error",
-            f"the final formation is not certified stable at the spec's gains (spectral "
-            f"abscissa {stab.spectral_abscissa:.4g}): " + "; ".join(stab.reasons)
-            + ". Run `hetform gains` for the stabilizing gains"))
+        findings.append(
+            Finding(
+                "stability-final",
+                "error",
+                f"the final formation is not certified stable at the spec's gains (spectral "
+                f"abscissa {stab.spectral_abscissa:.4g}): "
+                + "; ".join(stab.reasons)
+                + ". Run `hetform gains` for the stabilizing gains",
+            )
+        )
     per_real = tuple(
         stab if k == shape.selected else stability(formation, p, gains, certify=False)
-        for k, p in enumerate(shape.realizations))
+        for k, p in enumerate(shape.realizations)
+    )
     unstable = [k for k, s in enumerate(per_real) if not s.stable]
     if unstable and shape.count > 1:
-        findings.append(Finding(
-            "stability-realizations", "info",
-            f"{len(unstable)} of the {shape.count} realizations of these constraints are not "
-            f"stable at these gains ({', '.join('#' + str(k) for k in unstable)}); the "
-            "formation can only settle in the others"))
+        findings.append(
+            Finding(
+                "stability-realizations",
+                "info",
+                f"{len(unstable)} of the {shape.count} realizations of these constraints are not "
+                f"stable at these gains ({', '.join('#' + str(k) for k in unstable)}); the "
+                "formation can only settle in the others",
+            )
+        )
     steps: tuple[StepStability, ...] = ()
     if mer.valid and mer.steps:
         steps = certify_steps(formation, shape.positions, mer, gains)
         for s in steps:
             if not s.certified:
                 names = ", ".join(formation.agents[a].id for a in s.agents)
-                findings.append(Finding(
-                    "stability-step", "error",
-                    f"merge step {s.index} ({names}, {s.case}) is not certified stable at the "
-                    f"spec's gains (spectral abscissa {s.spectral_abscissa:.4g}); the formation "
-                    "cannot be assembled in this order with these gains"))
+                findings.append(
+                    Finding(
+                        "stability-step",
+                        "error",
+                        f"merge step {s.index} ({names}, {s.case}) is not certified stable at the "
+                        f"spec's gains (spectral abscissa {s.spectral_abscissa:.4g}); the formation "
+                        "cannot be assembled in this order with these gains",
+                    )
+                )
     return stab, per_real, steps
 
 
@@ -177,8 +196,9 @@ def check_text(text: str, path: str = "<string>", *, rank_tol: float = RANK_TOL)
 
 def _after_load(path: str, loaded, rank_tol: float) -> FileReport:  # type: ignore[no-untyped-def]
     if loaded.formation is None or not loaded.ok:
-        return FileReport(path=path, status=STATUS_ERROR,
-                          findings=_sorted_findings(list(loaded.findings)))
+        return FileReport(
+            path=path, status=STATUS_ERROR, findings=_sorted_findings(list(loaded.findings))
+        )
     rep = check_formation(loaded.formation, rank_tol=rank_tol, path=path)
     if loaded.findings:
         all_f = _sorted_findings(list(loaded.findings) + list(rep.findings))
@@ -192,46 +212,75 @@ def _ids(formation: Formation, idx) -> str:  # type: ignore[no-untyped-def]
     return ", ".join(formation.agents[i].id for i in idx)
 
 
-def _rigidity_findings(formation: Formation, gen: GenericRigidity,
-                       inf: InfinitesimalRigidity | None,
-                       positions: np.ndarray | None = None) -> list[Finding]:
+def _rigidity_findings(
+    formation: Formation,
+    gen: GenericRigidity,
+    inf: InfinitesimalRigidity | None,
+    positions: np.ndarray | None = None,
+) -> list[Finding]:
     out: list[Finding] = []
     cls = formation.formation_class
     if not gen.rigid:
         missing = gen.required_rank - gen.rank
-        msg = (f"not rigid: the {cls} formation has generic rank {gen.rank} but needs "
-               f"{gen.required_rank} (2n-{'2' if cls == 'heterogeneous' else '3'} for n = "
-               f"{formation.n}); add {missing} independent constraint(s)")
+        msg = (
+            f"not rigid: the {cls} formation has generic rank {gen.rank} but needs "
+            f"{gen.required_rank} (2n-{'2' if cls == 'heterogeneous' else '3'} for n = "
+            f"{formation.n}); add {missing} independent constraint(s)"
+        )
         if inf is not None and inf.motions:
             msg += ". Non-trivial motions at the target shape: " + "; ".join(
-                m.description for m in inf.motions[:3])
+                m.description for m in inf.motions[:3]
+            )
         out.append(Finding("rigidity-generic", "error", msg))
     elif inf is not None and not inf.rigid:
-        msg = (f"the graph is generically rigid but the target shape is degenerate: rank "
-               f"{inf.rank} of {inf.required_rank} at the realized positions (relative "
-               f"singular-value tolerance {inf.rank_tol:g})")
+        msg = (
+            f"the graph is generically rigid but the target shape is degenerate: rank "
+            f"{inf.rank} of {inf.required_rank} at the realized positions (relative "
+            f"singular-value tolerance {inf.rank_tol:g})"
+        )
         if inf.degenerate_agents:
             msg += ". " + "; ".join(d.message for d in inf.degenerate_agents)
         elif inf.motions:
             msg += ". Motions: " + "; ".join(m.description for m in inf.motions[:3])
-        out.append(Finding("rigidity-degenerate", "error",
-                           msg + "; move the agents off that special position"))
-    if (gen.rigid and inf is not None and inf.rigid and inf.sigma_max and positions is not None
-            and inf.smallest_nonzero is not None
-            and inf.smallest_nonzero < NEAR_DEGENERATE_RTOL * inf.sigma_max):
+        out.append(
+            Finding(
+                "rigidity-degenerate", "error", msg + "; move the agents off that special position"
+            )
+        )
+    if (
+        gen.rigid
+        and inf is not None
+        and inf.rigid
+        and inf.sigma_max
+        and positions is not None
+        and inf.smallest_nonzero is not None
+        and inf.smallest_nonzero < NEAR_DEGENERATE_RTOL * inf.sigma_max
+    ):
         ratio = inf.smallest_nonzero / inf.sigma_max
-        out.append(Finding(
-            "rigidity-near-degenerate", "warning",
-            f"the target shape is close to degenerate: the smallest singular value of the "
-            f"rigidity matrix is {ratio:.3g} of the largest (warning below "
-            f"{NEAR_DEGENERATE_RTOL:g}); expect a slow mode and little robustness. "
-            + (f"The softest motion moves mostly {near}" if (near := _near(formation, inf,
-                                                                           positions)) else "")))
+        out.append(
+            Finding(
+                "rigidity-near-degenerate",
+                "warning",
+                f"the target shape is close to degenerate: the smallest non-zero singular value of "
+                f"the rigidity matrix ({inf.smallest_nonzero:.3g}) is {ratio:.3g} of the largest "
+                f"(warning below "
+                f"{NEAR_DEGENERATE_RTOL:g}); expect a slow mode and little robustness. "
+                + (
+                    f"The softest motion moves mostly {near}"
+                    if (near := _near(formation, inf, positions))
+                    else ""
+                ),
+            )
+        )
     if gen.redundant:
         keys = ", ".join(formation.edge_key(formation.edges[k]) for k in gen.redundant)
-        out.append(Finding(
-            "rigidity-redundant", "info",
-            f"{len(gen.redundant)} redundant edge(s), implied by the edges before them: {keys}"))
+        out.append(
+            Finding(
+                "rigidity-redundant",
+                "info",
+                f"{len(gen.redundant)} redundant edge(s), implied by the edges before them: {keys}",
+            )
+        )
     return out
 
 
@@ -251,26 +300,31 @@ def _near(formation: Formation, inf: InfinitesimalRigidity, positions: np.ndarra
     return ", ".join(formation.agents[int(i)].id for i in top if w[i] > 0.25 * w.max())
 
 
-def _persistence_findings(formation: Formation, gen: GenericRigidity,
-                          per: Persistence) -> list[Finding]:
+def _persistence_findings(
+    formation: Formation, gen: GenericRigidity, per: Persistence
+) -> list[Finding]:
     out: list[Finding] = []
     if per.constraint_consistent is False:
         agents = per.breaking
         detail = "; ".join(
-            f"{formation.agents[i].id} has out-degree {per.out_degree[i]}" for i in agents)
+            f"{formation.agents[i].id} has out-degree {per.out_degree[i]}" for i in agents
+        )
         first = next((e for e in formation.edges if e.tail in agents), None)
-        out.append(Finding(
-            "persistence-inconsistent", "error",
-            f"not persistent: {detail}; an agent can keep at most two constraints in 2-D unless "
-            "the others are implied. Reverse or remove edges so that each agent controls at "
-            "most two",
-            first.loc.line if first and first.loc else None,
-            first.loc.column if first and first.loc else None))
+        out.append(
+            Finding(
+                "persistence-inconsistent",
+                "error",
+                f"not persistent: {detail}; an agent can keep at most two constraints in 2-D unless "
+                "the others are implied. Reverse or remove edges so that each agent controls at "
+                "most two",
+                first.loc.line if first and first.loc else None,
+                first.loc.column if first and first.loc else None,
+            )
+        )
     elif per.constraint_consistent is None:
         out.append(Finding("persistence-undecided", "warning", per.reason))
     if per.structure == "none" and gen.rigid and per.constraint_consistent:
-        out.append(Finding("leader-none", "info",
-                           f"no leader / co-leader structure: {per.reason}"))
+        out.append(Finding("leader-none", "info", f"no leader / co-leader structure: {per.reason}"))
     return out
 
 
@@ -311,8 +365,9 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
         "minimal": bool(gen.minimal),
         "redundant_edges": [f.edge_key(f.edges[k]) for k in gen.redundant],
         "rank_tol": None if inf is None else float(inf.rank_tol),
-        "smallest_singular_values": None if inf is None else [
-            float(s) for s in inf.singular_values[-min(3, len(inf.singular_values)):]],
+        "smallest_singular_values": None
+        if inf is None
+        else [float(s) for s in inf.singular_values[-min(3, len(inf.singular_values)) :]],
         "motions": [] if inf is None else [m.description for m in inf.motions],
     }
     d["persistence"] = {
@@ -332,8 +387,9 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
         "capped": bool(shp.capped),
         "selected": shp.selected,
         "method": shp.method,
-        "positions": None if pos is None else {
-            ids[i]: [float(pos[i, 0]), float(pos[i, 1])] for i in range(f.n)},
+        "positions": None
+        if pos is None
+        else {ids[i]: [float(pos[i, 0]), float(pos[i, 1])] for i in range(f.n)},
         "residual": _f(shp.residual),
         "sketch_deviation": _f(shp.sketch_deviation),
         "ambiguous": bool(shp.ambiguous),
@@ -362,17 +418,26 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
             "final_certified": bool(st.certified),
             "spectral_abscissa": _f(st.spectral_abscissa),
             "rate": _f(st.rate),
-            "certificate": None if st.certificate is None else {
+            "certificate": None
+            if st.certificate is None
+            else {
                 "min_eig_P": _f(st.certificate.min_eig_P),
                 "max_eig_lyapunov": _f(st.certificate.max_eig_lyap),
                 "margin": _f(st.certificate.margin),
             },
-            "steps": [{"agents": [ids[a] for a in s.agents], "case": s.case,
-                       "spectral_abscissa": _f(s.spectral_abscissa),
-                       "certified": bool(s.certified)} for s in rep.step_stability],
-            "realizations": [{"index": k, "spectral_abscissa": _f(s.spectral_abscissa),
-                              "stable": bool(s.stable)}
-                             for k, s in enumerate(rep.realization_stability)],
+            "steps": [
+                {
+                    "agents": [ids[a] for a in s.agents],
+                    "case": s.case,
+                    "spectral_abscissa": _f(s.spectral_abscissa),
+                    "certified": bool(s.certified),
+                }
+                for s in rep.step_stability
+            ],
+            "realizations": [
+                {"index": k, "spectral_abscissa": _f(s.spectral_abscissa), "stable": bool(s.stable)}
+                for k, s in enumerate(rep.realization_stability)
+            ],
         }
     return d
 
@@ -392,10 +457,15 @@ class GainsReport:
         return gains_report_dict(self)
 
 
-def gains_formation(formation: Formation, *, path: str | None = None,
-                    gain_range: tuple[float, float] | None = None,
-                    min_rate: float | None = None, maximize_rate: bool = False,
-                    per_edge: bool = False) -> GainsReport:
+def gains_formation(
+    formation: Formation,
+    *,
+    path: str | None = None,
+    gain_range: tuple[float, float] | None = None,
+    min_rate: float | None = None,
+    maximize_rate: bool = False,
+    per_edge: bool = False,
+) -> GainsReport:
     """Check the formation, then synthesize gains along its merge order.
 
     The synthesis needs a realization, a rigid formation and a valid merge
@@ -406,15 +476,26 @@ def gains_formation(formation: Formation, *, path: str | None = None,
     assert shape is not None and mer is not None and rep.generic is not None
     findings = [f for f in rep.findings if not f.rule.startswith("stability-")]
     if shape.positions is None or not rep.generic.rigid or not mer.valid or not mer.steps:
-        findings.append(Finding(
-            "gains-no-analysis", "error",
-            "gains need a rigid formation with a realization and a valid merge order; fix the "
-            "findings of `hetform check` first"))
+        findings.append(
+            Finding(
+                "gains-no-analysis",
+                "error",
+                "gains need a rigid formation with a realization and a valid merge order; fix the "
+                "findings of `hetform check` first",
+            )
+        )
         return GainsReport(rep.path, STATUS_FAILED, _sorted_findings(findings), rep)
     quoted = formation.design.get("quoted_min_gains") or {}
-    res = synthesize(formation, shape.positions, mer, gain_range=gain_range, min_rate=min_rate,
-                     maximize_rate=maximize_rate, per_edge=per_edge,
-                     quoted=quoted)  # type: ignore[arg-type]
+    res = synthesize(
+        formation,
+        shape.positions,
+        mer,
+        gain_range=gain_range,
+        min_rate=min_rate,
+        maximize_rate=maximize_rate,
+        per_edge=per_edge,
+        quoted=quoted,
+    )  # type: ignore[arg-type]
     findings.extend(res.findings)
     status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
     return GainsReport(rep.path, status, _sorted_findings(findings), rep, res)
@@ -424,8 +505,9 @@ def gains_path(path: str | os.PathLike[str], **options: object) -> GainsReport:
     """Load ``path`` and run :func:`gains_formation` (OSError propagates)."""
     loaded = load_spec(path)
     if loaded.formation is None or not loaded.ok:
-        rep = FileReport(path=str(path), status=STATUS_ERROR,
-                         findings=_sorted_findings(list(loaded.findings)))
+        rep = FileReport(
+            path=str(path), status=STATUS_ERROR, findings=_sorted_findings(list(loaded.findings))
+        )
         return GainsReport(str(path), STATUS_ERROR, rep.findings, rep)
     return gains_formation(loaded.formation, path=str(path), **options)  # type: ignore[arg-type]
 
@@ -436,8 +518,12 @@ def _iv(iv: Interval | None) -> dict[str, float | None] | None:
 
 def gains_report_dict(g: GainsReport) -> dict[str, object]:
     """JSON-ready document of ``hetform gains`` for one file (schema: docs/spec.md)."""
-    d: dict[str, object] = {"path": g.path, "name": g.check.name, "status": g.status,
-                            "findings": [f.to_dict() for f in g.findings]}
+    d: dict[str, object] = {
+        "path": g.path,
+        "name": g.check.name,
+        "status": g.status,
+        "findings": [f.to_dict() for f in g.findings],
+    }
     res, f = g.result, g.check.formation
     if res is None or f is None:
         d.update({"steps": [], "final": None, "gains": {}})
@@ -472,17 +558,24 @@ def gains_report_dict(g: GainsReport) -> dict[str, object]:
     margins: dict[str, object] = {}
     for mg in res.margins:
         for k in mg.edges:
-            margins[key(f.edges[k])] = {**(_iv(mg.final) or {}), "at_step": _iv(mg.at_step),
-                                        "critical_later": bool(mg.critical_later),
-                                        "group": [key(f.edges[j]) for j in mg.edges]}
-    d["final"] = None if fin is None else {
-        "spectral_abscissa": _f(fin.spectral_abscissa),
-        "rate": _f(fin.rate),
-        "certified": bool(fin.certified),
-        "certificate": None if fin.certificate is None else fin.certificate.to_dict(),
-        "slowest_modes": [m.to_dict() for m in fin.slowest_modes],
-        "gain_margins": margins,
-    }
+            margins[key(f.edges[k])] = {
+                **(_iv(mg.final) or {}),
+                "at_step": _iv(mg.at_step),
+                "critical_later": bool(mg.critical_later),
+                "group": [key(f.edges[j]) for j in mg.edges],
+            }
+    d["final"] = (
+        None
+        if fin is None
+        else {
+            "spectral_abscissa": _f(fin.spectral_abscissa),
+            "rate": _f(fin.rate),
+            "certified": bool(fin.certified),
+            "certificate": None if fin.certificate is None else fin.certificate.to_dict(),
+            "slowest_modes": [m.to_dict() for m in fin.slowest_modes],
+            "gain_margins": margins,
+        }
+    )
     d["gains"] = {key(e): _f(res.gains[k]) for k, e in enumerate(f.edges)}
     d["maximize"] = res.maximize
     d["spec_rate"] = _f(res.spec_rate)

@@ -48,8 +48,9 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _root(
-    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
-                                 help="Print the version and exit."),
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
 ) -> None:
     """hetform reads YAML formation specs and answers with evidence."""
 
@@ -79,13 +80,16 @@ def _console() -> Console:
 
 
 def _err(msg: str) -> None:
-    Console(stderr=True, soft_wrap=True).print(f"hetform: {msg}", style="red", highlight=False,
-                                               markup=False)
+    Console(stderr=True, soft_wrap=True).print(
+        f"hetform: {msg}", style="red", highlight=False, markup=False
+    )
 
 
 @app.command()
 def check(
-    paths: list[Path] = typer.Argument(..., help="Spec files or directories (searched for *.yaml, *.yml)."),
+    paths: list[Path] = typer.Argument(
+        ..., help="Spec files or directories (searched for *.yaml, *.yml)."
+    ),
     fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
     brief: bool = typer.Option(False, "--brief", "-b", help="Only verdict lines and findings."),
 ) -> None:
@@ -115,12 +119,24 @@ def gains(
     spec: Path = typer.Argument(..., help="The spec file."),
     fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
     report: Path | None = typer.Option(None, "--report", help="Write a Markdown stability report."),
-    write: Path | None = typer.Option(None, "--write-spec", help="Write the spec with the gains filled in."),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Allow --write-spec to replace the input."),
-    min_rate: float | None = typer.Option(None, "--min-rate", min=0.0, help="Required decay rate of every merged formation."),
-    gain_range: tuple[float, float] | None = typer.Option(None, "--gain-range", help="Gain search range LO HI."),
-    maximize: bool = typer.Option(False, "--maximize-rate", help="Choose the free gains that maximise the final decay rate."),
-    per_edge: bool = typer.Option(False, "--per-edge", help="With --maximize-rate: one gain per edge, not per step."),
+    write: Path | None = typer.Option(
+        None, "--write-spec", help="Write the spec with the gains filled in."
+    ),
+    overwrite: bool = typer.Option(
+        False, "--overwrite", help="Allow --write-spec to replace the input."
+    ),
+    min_rate: float | None = typer.Option(
+        None, "--min-rate", min=0.0, help="Required decay rate of every merged formation."
+    ),
+    gain_range: tuple[float, float] | None = typer.Option(
+        None, "--gain-range", help="Gain search range LO HI."
+    ),
+    maximize: bool = typer.Option(
+        False, "--maximize-rate", help="Choose the free gains that maximise the final decay rate."
+    ),
+    per_edge: bool = typer.Option(
+        False, "--per-edge", help="With --maximize-rate: one gain per edge, not per step."
+    ),
 ) -> None:
     """Per merge step: exact minimal gain, the paper's bound, gains to use, certificates, margins."""
     if gain_range is not None and not (0 < gain_range[0] < gain_range[1]):
@@ -130,8 +146,13 @@ def gains(
         _err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
         raise typer.Exit(EXIT_USAGE)
     try:
-        g = gains_path(spec, gain_range=gain_range, min_rate=min_rate, maximize_rate=maximize,
-                       per_edge=per_edge)
+        g = gains_path(
+            spec,
+            gain_range=gain_range,
+            min_rate=min_rate,
+            maximize_rate=maximize,
+            per_edge=per_edge,
+        )
     except OSError as exc:
         _err(f"{spec}: cannot read: {exc.strerror or exc}")
         raise typer.Exit(EXIT_USAGE) from None
@@ -143,8 +164,13 @@ def gains(
         if report is not None:
             write_text_atomic(gains_markdown(g), report)
         if write is not None and g.result is not None:
-            write_spec(spec.read_text(encoding="utf-8-sig"), g.result.gains, write,
-                       source_path=spec, overwrite_input=overwrite)
+            write_spec(
+                spec.read_text(encoding="utf-8-sig"),
+                g.result.gains,
+                write,
+                source_path=spec,
+                overwrite_input=overwrite,
+            )
     except (HetformError, OSError) as exc:
         _err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None

@@ -85,7 +85,7 @@ def grow(
     for v in range(2, n):
         free = [a for a in range(v) if out[a] < 2]
         inter = bool(free) and rng.random() < interconnection_share
-        for attempt in range(TRIES if inter and checker is not None else 1):
+        for _attempt in range(TRIES if inter and checker is not None else 1):
             a, b, p = _place(rng, pos, v, inter, free, sensing, spread)
             if checker is None or not inter:
                 break
@@ -113,8 +113,15 @@ def grow(
     return make_formation(agents, es, name=f"grown-{n}-{seed}", merge=merge)
 
 
-def _place(rng: np.random.Generator, pos: np.ndarray, v: int, inter: bool, free: list[int],
-           sensing: list[str], spread: float) -> tuple[int, int, np.ndarray]:
+def _place(
+    rng: np.random.Generator,
+    pos: np.ndarray,
+    v: int,
+    inter: bool,
+    free: list[int],
+    sensing: list[str],
+    spread: float,
+) -> tuple[int, int, np.ndarray]:
     """Two neighbours and a position for agent ``v`` (best of :data:`TRIES` draws)."""
     best = None
     for t in range(TRIES):
@@ -155,13 +162,20 @@ class _StepChecker:
         self.cache: dict[frozenset[int], tuple[float, bool]] = {}
 
     def _formation(self, pos: np.ndarray, edges: list[tuple[int, int]]) -> Formation:
-        agents = [(f"R{i + 1}", self.sensing[i], (float(p[0]), float(p[1])))
-                  for i, p in enumerate(pos)]
-        return make_formation(agents, [(f"R{a + 1}", f"R{b + 1}", None, self.gain)
-                                       for a, b in edges])
+        agents = [
+            (f"R{i + 1}", self.sensing[i], (float(p[0]), float(p[1]))) for i, p in enumerate(pos)
+        ]
+        return make_formation(
+            agents, [(f"R{a + 1}", f"R{b + 1}", None, self.gain) for a, b in edges]
+        )
 
-    def _system(self, pos: np.ndarray, edges: list[tuple[int, int]], new: list[int],
-                cache: dict[frozenset[int], tuple[float, bool]]):  # type: ignore[no-untyped-def]
+    def _system(
+        self,
+        pos: np.ndarray,
+        edges: list[tuple[int, int]],
+        new: list[int],
+        cache: dict[frozenset[int], tuple[float, bool]],
+    ):  # type: ignore[no-untyped-def]
         from hetform.dynamics import edge_blocks
         from hetform.synthesis import _System
 

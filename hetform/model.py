@@ -238,7 +238,9 @@ def unit(v: Sequence[float]) -> tuple[float, float]:
 
 def make_formation(
     agents: Sequence[tuple[str, str] | tuple[str, str, Sequence[float] | None]],
-    edges: Sequence[tuple[str, str] | tuple[str, str, object] | tuple[str, str, object, float | None]],
+    edges: Sequence[
+        tuple[str, str] | tuple[str, str, object] | tuple[str, str, object, float | None]
+    ],
     *,
     name: str = "formation",
     merge: Sequence[Sequence[str]] | None = None,

@@ -199,7 +199,7 @@ def _intersect(a: tuple, b: tuple, scale: float) -> list[np.ndarray]:
         h2 = r1 * r1 - x * x
         u = dvec / dd
         perp = np.array([-u[1], u[0]])
-        if h2 < -(CONSTRAINT_TOL * max(r1, r2)) ** 2 * 4:
+        if h2 < -((CONSTRAINT_TOL * max(r1, r2)) ** 2) * 4:
             return []
         h = float(np.sqrt(max(h2, 0.0)))
         base = c1 + x * u
@@ -214,7 +214,7 @@ def _intersect(a: tuple, b: tuple, scale: float) -> list[np.ndarray]:
         bq = float(g @ w)
         cq = float(w @ w) - r * r
         disc = bq * bq - cq
-        if disc < -(CONSTRAINT_TOL * r) ** 2 * 4:
+        if disc < -((CONSTRAINT_TOL * r) ** 2) * 4:
             return []
         s = float(np.sqrt(max(disc, 0.0)))
         ts = {-bq - s, -bq + s} if s > eps else {-bq}
@@ -340,8 +340,10 @@ def _enumerate(
         a, b = e.tail, e.head
         later = a if pos_in_order[a] > pos_in_order[b] else b
         back[later].append(e)
-    scale = diameter(sketch) if sketch is not None else max(
-        [e.distance or 1.0 for e in formation.edges] + [1.0]
+    scale = (
+        diameter(sketch)
+        if sketch is not None
+        else max([e.distance or 1.0 for e in formation.edges] + [1.0])
     )
     tol_abs = CONSTRAINT_TOL
     out: list[np.ndarray] = []
@@ -453,8 +455,15 @@ def _least_squares(
     best = np.inf
     for x0 in x0s:
         try:
-            r = least_squares(lambda x: _residuals(formation, x), x0, method="trf", xtol=1e-14,
-                              ftol=1e-14, gtol=1e-14, max_nfev=200 * (formation.n + 5))
+            r = least_squares(
+                lambda x: _residuals(formation, x),
+                x0,
+                method="trf",
+                xtol=1e-14,
+                ftol=1e-14,
+                gtol=1e-14,
+                max_nfev=200 * (formation.n + 5),
+            )
         except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
             continue
         p = r.x.reshape(-1, 2)
@@ -535,34 +544,45 @@ def realize(
             _, best = _least_squares(formation, sketch, lsq_starts, seed)
             where = ""
             if failure is not None:
-                where = (f" no position of {formation.agents[failure[0]].id} satisfies "
-                         f"{failure[1]};")
-            findings.append(Finding(
-                "shape-inconsistent", "error",
-                f"no shape satisfies all constraints:{where} the smallest constraint error "
-                f"reached by least squares is {best:.3g} (tolerance {CONSTRAINT_TOL:g}); "
-                "correct the distances/bearings or remove the conflicting edge"))
-            return ShapeResult((), 0, False, None, None, best, method, tuple(order),
-                               findings=tuple(findings))
+                where = f" no position of {formation.agents[failure[0]].id} satisfies {failure[1]};"
+            findings.append(
+                Finding(
+                    "shape-inconsistent",
+                    "error",
+                    f"no shape satisfies all constraints:{where} the smallest constraint error "
+                    f"reached by least squares is {best:.3g} (tolerance {CONSTRAINT_TOL:g}); "
+                    "correct the distances/bearings or remove the conflicting edge",
+                )
+            )
+            return ShapeResult(
+                (), 0, False, None, None, best, method, tuple(order), findings=tuple(findings)
+            )
     else:
         method = "least-squares"
         order = []
         sols, best = _least_squares(formation, sketch, lsq_starts, seed)
         reals = sols
         if not reals:
-            findings.append(Finding(
-                "shape-inconsistent", "error",
-                f"no shape satisfies all constraints: the smallest constraint error reached by "
-                f"least squares from {lsq_starts} starts is {best:.3g} (tolerance "
-                f"{CONSTRAINT_TOL:g}); correct the distances/bearings or remove the "
-                "conflicting edge"))
-            return ShapeResult((), 0, False, None, None, best, method, (),
-                               findings=tuple(findings))
-        findings.append(Finding(
-            "shape-method", "info",
-            "the formation is not built by adding agents with two constraints each, so its "
-            f"shape was found by least squares from {lsq_starts} starts: other realizations may "
-            "exist"))
+            findings.append(
+                Finding(
+                    "shape-inconsistent",
+                    "error",
+                    f"no shape satisfies all constraints: the smallest constraint error reached by "
+                    f"least squares from {lsq_starts} starts is {best:.3g} (tolerance "
+                    f"{CONSTRAINT_TOL:g}); correct the distances/bearings or remove the "
+                    "conflicting edge",
+                )
+            )
+            return ShapeResult((), 0, False, None, None, best, method, (), findings=tuple(findings))
+        findings.append(
+            Finding(
+                "shape-method",
+                "info",
+                "the formation is not built by adding agents with two constraints each, so its "
+                f"shape was found by least squares from {lsq_starts} starts: other realizations may "
+                "exist",
+            )
+        )
     reals = _dedupe(cls, reals)
     devs: list[float] = []
     if sketch is not None:
@@ -581,34 +601,50 @@ def realize(
     if len(reals) > 1 or capped:
         if sketch is None:
             ambiguous = True
-            findings.append(Finding(
-                "shape-ambiguous", "warning",
-                f"the constraints have {len(reals)}{'+' if capped else ''} realizations and the "
-                "spec gives no positions to choose between them; realization 0 was selected. "
-                "Add `position: [x, y]` to the agents to say which shape is meant"))
+            findings.append(
+                Finding(
+                    "shape-ambiguous",
+                    "warning",
+                    f"the constraints have {len(reals)}{'+' if capped else ''} realizations and the "
+                    "spec gives no positions to choose between them; realization 0 was selected. "
+                    "Add `position: [x, y]` to the agents to say which shape is meant",
+                )
+            )
         else:
             others = sorted(d for k, d in enumerate(devs) if k != sel)
             if others and others[0] < AMBIGUITY_RATIO * devs[sel]:
                 ambiguous = True
-                findings.append(Finding(
-                    "shape-ambiguous", "warning",
-                    f"two realizations are nearly equally close to the sketch (deviations "
-                    f"{devs[sel]:.3g} and {others[0]:.3g} of the diameter, less than "
-                    f"{AMBIGUITY_RATIO:g} times apart); move the positions nearer the shape you mean"))
+                findings.append(
+                    Finding(
+                        "shape-ambiguous",
+                        "warning",
+                        f"two realizations are nearly equally close to the sketch (deviations "
+                        f"{devs[sel]:.3g} and {others[0]:.3g} of the diameter, less than "
+                        f"{AMBIGUITY_RATIO:g} times apart); move the positions nearer the shape you mean",
+                    )
+                )
     sketch_dev = devs[sel] if devs else None
     if sketch_dev is not None and sketch_dev > SKETCH_TOL:
         worst = int(np.argmax(np.hypot(*(pos - sketch).T))) if sketch is not None else 0
-        findings.append(finding_at(
-            "shape-sketch", "warning",
-            f"the sketch positions are {sketch_dev:.3g} of the shape's diameter from the realized "
-            f"shape (tolerance {SKETCH_TOL:g}); the constraints are authoritative. Largest "
-            f"difference at {formation.agents[worst].id}: sketch {tuple(np.round(sketch[worst], 4))}"  # type: ignore[index]
-            f", realized {tuple(np.round(pos[worst], 4))}",
-            formation.agents[worst].loc))
+        findings.append(
+            finding_at(
+                "shape-sketch",
+                "warning",
+                f"the sketch positions are {sketch_dev:.3g} of the shape's diameter from the realized "
+                f"shape (tolerance {SKETCH_TOL:g}); the constraints are authoritative. Largest "
+                f"difference at {formation.agents[worst].id}: sketch {tuple(np.round(sketch[worst], 4))}"  # type: ignore[index]
+                f", realized {tuple(np.round(pos[worst], 4))}",
+                formation.agents[worst].loc,
+            )
+        )
     if capped:
-        findings.append(Finding(
-            "shape-capped", "info",
-            f"enumeration stopped at {max_realizations} realizations; there are more"))
+        findings.append(
+            Finding(
+                "shape-capped",
+                "info",
+                f"enumeration stopped at {max_realizations} realizations; there are more",
+            )
+        )
     return ShapeResult(
         realizations=tuple(reals),
         count=len(reals),

@@ -120,11 +120,15 @@ def leader_structure(formation_class: str, dof: tuple[int, ...]) -> tuple[str, s
         if free == [1, 1, 1]:
             return "three-coleaders", ""
     if total > need:
-        why = (f"the out-degrees leave {total} DOF but a {formation_class} formation has exactly "
-               f"{need} (its trivial motions): {total - need} constraint(s) are missing")
+        why = (
+            f"the out-degrees leave {total} DOF but a {formation_class} formation has exactly "
+            f"{need} (its trivial motions): {total - need} constraint(s) are missing"
+        )
     elif total < need:
-        why = (f"the out-degrees leave {total} DOF, fewer than the {need} trivial motions of a "
-               f"{formation_class} formation: there are redundant edges")
+        why = (
+            f"the out-degrees leave {total} DOF, fewer than the {need} trivial motions of a "
+            f"{formation_class} formation: there are redundant edges"
+        )
     else:
         why = f"{total} DOF are spread over {len(free)} agents as {free}"
     return "none", why
@@ -181,8 +185,10 @@ def persistence(formation: Formation, *, cap: int = PERSISTENCE_CAP) -> Persiste
     why = ""
     if consistent is False:
         names = ", ".join(formation.agents[i].id for i in breaking)
-        why = (f"{names} must satisfy more than two constraints that the rest of the formation "
-               "does not keep compatible (out-degree above 2)")
+        why = (
+            f"{names} must satisfy more than two constraints that the rest of the formation "
+            "does not keep compatible (out-degree above 2)"
+        )
     elif consistent is None:
         why = f"more than {cap} out-edge selections to check; persistence is undecided"
     return Persistence(
@@ -278,15 +284,21 @@ def _build_steps(
     def add(agents: list[int], case: str | None, gpos: int, group: int | None) -> None:
         nonlocal rank
         new = set(agents)
-        es = sorted({k for v in agents for k in inc[v]
-                     if formation.edges[k].tail in placed | new
-                     and formation.edges[k].head in placed | new
-                     and not (formation.edges[k].tail in placed
-                              and formation.edges[k].head in placed)})
+        es = sorted(
+            {
+                k
+                for v in agents
+                for k in inc[v]
+                if formation.edges[k].tail in placed | new
+                and formation.edges[k].head in placed | new
+                and not (formation.edges[k].tail in placed and formation.edges[k].head in placed)
+            }
+        )
         via: tuple[int, ...] = ()
         if case is None:
-            case, via = _classify(formation, agents[0], placed, out_old,
-                                  [formation.edges[k] for k in es])
+            case, via = _classify(
+                formation, agents[0], placed, out_old, [formation.edges[k] for k in es]
+            )
         for k in es:
             e = formation.edges[k]
             kinds.append(e.kind)
@@ -299,8 +311,13 @@ def _build_steps(
         steps.append(MergeStep(tuple(agents), case, tuple(es), rank == req, rank, req, via, group))
         if rank != req:
             names = ", ".join(formation.agents[i].id for i in agents)
-            problems.append((gpos, f"after adding {names} the formation of {len(placed)} agents "
-                                   f"is not rigid (generic rank {rank} of {req})"))
+            problems.append(
+                (
+                    gpos,
+                    f"after adding {names} the formation of {len(placed)} agents "
+                    f"is not rigid (generic rank {rank} of {req})",
+                )
+            )
 
     for gpos, (agents, group) in enumerate(groups):
         if gpos == 0:
@@ -325,8 +342,11 @@ def _order_group(formation: Formation, agents: list[int], placed: set[int]) -> l
     order: list[int] = []
     while todo:
         for v in todo:
-            k = sum(1 for e in formation.edges
-                    if (e.tail == v and e.head in have) or (e.head == v and e.tail in have))
+            k = sum(
+                1
+                for e in formation.edges
+                if (e.tail == v and e.head in have) or (e.head == v and e.tail in have)
+            )
             if k >= 2:
                 order.append(v)
                 have.add(v)
@@ -372,15 +392,20 @@ def _peel(formation: Formation) -> list[int] | None:
         """An agent with 3+ edges whose removal leaves the rest rigid (redundant edges)."""
         if n > MERGE_SEARCH_CAP:
             return None
+
         def incoming(v: int) -> int:
             return sum(1 for k in inc[v] if edge_alive[k] and formation.edges[k].head == v)
 
-        cands = sorted((v for v in range(n) if alive[v] and deg[v] > 2),
-                       key=lambda v: (incoming(v), -v))
+        cands = sorted(
+            (v for v in range(n) if alive[v] and deg[v] > 2), key=lambda v: (incoming(v), -v)
+        )
         for v in cands:
             rest = [w for w in range(n) if alive[w] and w != v]
-            es = [formation.edges[k] for k in range(formation.m)
-                  if edge_alive[k] and v not in (formation.edges[k].tail, formation.edges[k].head)]
+            es = [
+                formation.edges[k]
+                for k in range(formation.m)
+                if edge_alive[k] and v not in (formation.edges[k].tail, formation.edges[k].head)
+            ]
             if _edges_rigid(n, rest, es):
                 return v
         return None
@@ -431,10 +456,15 @@ def merge_order(formation: Formation) -> MergeResult:
                 continue
             seen.add(gpos)
             loc = formation.merge_loc[gpos] if formation.merge_loc else None
-            findings.append(finding_at(
-                "merge-not-rigid", "error",
-                msg + "; reorder `merge:` so that each step adds an agent with two constraints "
-                "to the agents before it", loc))
+            findings.append(
+                finding_at(
+                    "merge-not-rigid",
+                    "error",
+                    msg + "; reorder `merge:` so that each step adds an agent with two constraints "
+                    "to the agents before it",
+                    loc,
+                )
+            )
         return MergeResult(False, tuple(steps), not problems, tuple(findings))
     if formation.n < 2:
         return MergeResult(True, (), False, ())

@@ -197,8 +197,9 @@ class GainsResult:
 
     @property
     def certified(self) -> bool:
-        return (self.final is not None and self.final.certified
-                and all(s.certified for s in self.steps))
+        return (
+            self.final is not None and self.final.certified and all(s.certified for s in self.steps)
+        )
 
 
 # ----------------------------------------------------------- linear algebra
@@ -220,8 +221,9 @@ def _kron_sum(A: np.ndarray) -> np.ndarray:
     return np.kron(A, eye) + np.kron(eye, A)
 
 
-def _algebraic_crossings(A0: np.ndarray, A1: np.ndarray, r: float,
-                         lo: float, hi: float) -> list[float]:
+def _algebraic_crossings(
+    A0: np.ndarray, A1: np.ndarray, r: float, lo: float, hi: float
+) -> list[float]:
     """Gains in (lo, hi) where an eigenvalue of ``A0 + k A1`` may cross ``Re = -r``."""
     n = A0.shape[0]
     if n == 0 or n > KRON_LIMIT or not np.any(A1):
@@ -261,10 +263,18 @@ class _System:
     Lyapunov certificate of it passes its independent re-check.
     """
 
-    def __init__(self, formation: Formation, target: np.ndarray, agents: list[int],
-                 fixed: dict[int, float], free: dict[int, float], unit_blocks: np.ndarray,
-                 cache: dict[frozenset[int], tuple[float, bool]] | None = None,
-                 dirty: frozenset[int] = frozenset(), certify: bool = False):
+    def __init__(
+        self,
+        formation: Formation,
+        target: np.ndarray,
+        agents: list[int],
+        fixed: dict[int, float],
+        free: dict[int, float],
+        unit_blocks: np.ndarray,
+        cache: dict[frozenset[int], tuple[float, bool]] | None = None,
+        dirty: frozenset[int] = frozenset(),
+        certify: bool = False,
+    ):
         loc = {a: i for i, a in enumerate(agents)}
         self.agents = agents
         edges = [k for k, e in enumerate(formation.edges) if e.tail in loc and e.head in loc]
@@ -276,13 +286,20 @@ class _System:
             g.add_edge(loc[e.tail], loc[e.head])
         comps = [sorted(c) for c in nx.strongly_connected_components(g)]
         comp_of = {a: ci for ci, c in enumerate(comps) for a in c}
-        sinks = [ci for ci, c in enumerate(comps)
-                 if all(comp_of[h] == ci for a in c for h in g.successors(a))]
+        sinks = [
+            ci
+            for ci, c in enumerate(comps)
+            if all(comp_of[h] == ci for a in c for h in g.successors(a))
+        ]
         # one sink carries the trivial motions (a rigid formation has exactly one)
         main_sink = max(sinks, key=lambda ci: (len(comps[ci]), -ci)) if sinks else -1
         self.n_sinks = len(sinks)
-        if (self.cls in (DISTANCE_ONLY, BEARING_ONLY) and main_sink >= 0
-                and len(comps[main_sink]) == 1 and len(agents) > 1):
+        if (
+            self.cls in (DISTANCE_ONLY, BEARING_ONLY)
+            and main_sink >= 0
+            and len(comps[main_sink]) == 1
+            and len(agents) > 1
+        ):
             # A pure formation whose sink is one agent (a leader): the rotation (or
             # scaling) about it moves other components, so its zero eigenvalue is not in
             # the sink's block.  Treat the formation as one block (exact, O(n^3)).
@@ -314,10 +331,10 @@ class _System:
                     e = formation.edges[k]
                     w, mat = (free[k], A1) if k in free else (fixed[k], A0)
                     M = w * unit_blocks[k]
-                    mat[r:r + 2, r:r + 2] -= M
+                    mat[r : r + 2, r : r + 2] -= M
                     hj = where.get(loc[e.head])
                     if hj is not None:
-                        mat[r:r + 2, 2 * hj:2 * hj + 2] += M
+                        mat[r : r + 2, 2 * hj : 2 * hj + 2] += M
             if ci == main_sink:
                 Q = self._complement(pos[c], self.cls)
                 A0, A1 = Q.T @ A0 @ Q, Q.T @ A1 @ Q
@@ -367,6 +384,7 @@ class _System:
         is required too (used to classify segments as stable); without it,
         ``f`` is ``alpha(k) + r`` exactly (used to locate interval ends).
         """
+
         def both(k: float) -> tuple[float, float]:
             worst = exact = self.alpha_const + r
             for b in self.blocks:
@@ -410,8 +428,8 @@ class _System:
                 return False
             if z == 0:
                 continue
-            X = vt[n - z:].T
-            Y = u[:, n - z:]
+            X = vt[n - z :].T
+            Y = u[:, n - z :]
             G = Y.T @ X
             if np.linalg.cond(G) > 1e8:
                 return None
@@ -449,12 +467,14 @@ def _level_set(sysm: _System, r: float, lo: float, hi: float) -> tuple[Interval,
     otherwise the full :data:`GRID_POINTS` grid is used.
     """
     extra, complete = sysm.breakpoints(r, lo, hi)
-    return level_set(sysm.margin_fn(r), lo, hi, extra,
-                     grid=COARSE_GRID if complete else GRID_POINTS)
+    return level_set(
+        sysm.margin_fn(r), lo, hi, extra, grid=COARSE_GRID if complete else GRID_POINTS
+    )
 
 
-def _nyquist_crossings(A0: np.ndarray, A1: np.ndarray, r: float, lo: float,
-                       hi: float) -> list[float] | None:
+def _nyquist_crossings(
+    A0: np.ndarray, A1: np.ndarray, r: float, lo: float, hi: float
+) -> list[float] | None:
     """Gains where an eigenvalue of ``A0 + k A1`` crosses ``Re = -r``, for ``rank A1 <= 2``.
 
     With a reference gain ``k_r`` and ``A_r = A0 + k_r A1``, write ``A1 = U W``
@@ -498,8 +518,11 @@ def _nyquist_crossings(A0: np.ndarray, A1: np.ndarray, r: float, lo: float,
             return [1.0 / g[0, 0].real] if g[0, 0] != 0 else []
         t, dd = np.trace(g), np.linalg.det(g)
         if w == 0.0:
-            roots = np.roots([dd.real, -t.real, 1.0]) if dd.real != 0 else (
-                [1.0 / t.real] if t.real != 0 else [])
+            roots = (
+                np.roots([dd.real, -t.real, 1.0])
+                if dd.real != 0
+                else ([1.0 / t.real] if t.real != 0 else [])
+            )
             return [float(x.real) for x in np.atleast_1d(roots) if abs(x.imag) < 1e-9 * abs(x)]
         if dd.imag == 0:
             return []
@@ -540,8 +563,13 @@ def _nyquist_crossings(A0: np.ndarray, A1: np.ndarray, r: float, lo: float,
     return [k for k in out if lo < k < hi]
 
 
-def level_set(f: Callable[[float], float], lo: float, hi: float,
-              extra: Sequence[float] = (), grid: int = GRID_POINTS) -> tuple[Interval, ...]:
+def level_set(
+    f: Callable[[float], float],
+    lo: float,
+    hi: float,
+    extra: Sequence[float] = (),
+    grid: int = GRID_POINTS,
+) -> tuple[Interval, ...]:
     """Intervals of ``(lo, hi)`` where the continuous ``f`` is negative.
 
     Breakpoints: a log-spaced grid of ``grid`` points plus ``extra`` (exact
@@ -556,8 +584,13 @@ def level_set(f: Callable[[float], float], lo: float, hi: float,
             cands.append(x)
     # an exact crossing candidate splits its grid segment: test both sides of it
     mids = [math.sqrt(a * b) for a, b in zip(cands[:-1], cands[1:])]
-    pts = sorted(set(xs) | set(cands) | set(mids) | {x * (1 + 1e-7) for x in cands}
-                 | {x * (1 - 1e-7) for x in cands})
+    pts = sorted(
+        set(xs)
+        | set(cands)
+        | set(mids)
+        | {x * (1 + 1e-7) for x in cands}
+        | {x * (1 - 1e-7) for x in cands}
+    )
     both = getattr(f, "both", None)
     pairs = [both(x) for x in pts] if both is not None else [(f(x), f(x)) for x in pts]
     neg = [v < 0 for v, _ in pairs]
@@ -565,7 +598,7 @@ def level_set(f: Callable[[float], float], lo: float, hi: float,
     out: list[Interval] = []
     start: float | None = None
     inside = False
-    for i, x in enumerate(pts):
+    for i in range(len(pts)):
         if neg[i] and not inside:
             inside = True
             start = None if i == 0 else _end(f, pts, ex, i)
@@ -575,8 +608,9 @@ def level_set(f: Callable[[float], float], lo: float, hi: float,
     if inside:
         out.append(Interval(start, None))
     # an interval that refines to (almost) a point is a touch of the threshold, not a set
-    return tuple(iv for iv in out if iv.low is None or iv.high is None
-                 or iv.high > iv.low * (1 + 1e-9))
+    return tuple(
+        iv for iv in out if iv.low is None or iv.high is None or iv.high > iv.low * (1 + 1e-9)
+    )
 
 
 def _end(f: Callable[[float], float], pts: list[float], ex: list[float], i: int) -> float:
@@ -612,10 +646,18 @@ def _root(f: Callable[[float], float], a: float, b: float) -> float:
 
 
 # --------------------------------------------------------------- the paper
-def _paper_condition(formation: Formation, target: np.ndarray, step: MergeStep,
-                     agents: list[int], fixed: dict[int, float], free: dict[int, float],
-                     unit_blocks: np.ndarray, lo: float, hi: float,
-                     chosen: float | None) -> PaperCondition:
+def _paper_condition(
+    formation: Formation,
+    target: np.ndarray,
+    step: MergeStep,
+    agents: list[int],
+    fixed: dict[int, float],
+    free: dict[int, float],
+    unit_blocks: np.ndarray,
+    lo: float,
+    hi: float,
+    chosen: float | None,
+) -> PaperCondition:
     """Lemma 4 on the step's blocks in the paper's coordinates (see :class:`PaperCondition`)."""
     if len(step.agents) != 1 or step.case == "core":
         return PaperCondition(False, "Lemma 4 concerns one agent joining", None)
@@ -635,14 +677,14 @@ def _paper_condition(formation: Formation, target: np.ndarray, step: MergeStep,
             w = fixed[ke] if ke in fixed else k * free[ke]
             M = w * unit_blocks[ke]
             r, c = 2 * loc[e.tail], 2 * loc[e.head]
-            J[r:r + 2, r:r + 2] -= M
-            J[r:r + 2, c:c + 2] += M
+            J[r : r + 2, r : r + 2] -= M
+            J[r : r + 2, c : c + 2] += M
         ra = 2 * loc[anchor]
         rows = []
         cols = []
         for a in order:
             i = 2 * loc[a]
-            rows.append(J[i:i + 2] - J[ra:ra + 2])
+            rows.append(J[i : i + 2] - J[ra : ra + 2])
             cols.extend([i, i + 1])
         M_full = np.vstack(rows)[:, cols]  # xi' = M xi, xi = (p_i - p_a)_{i != a}
         nx_ = M_full.shape[0] - 2
@@ -660,11 +702,22 @@ def _paper_condition(formation: Formation, target: np.ndarray, step: MergeStep,
         lam_d = float(np.linalg.eigvalsh(Ds).min())
         tol = 1e-12 * max(1.0, float(np.abs(S).max()) if S.size else 1.0)
         if lam_s <= tol:
-            return False, ("A + A^T is not positive definite in these coordinates "
-                           f"(lambda_min = {lam_s:.3g})"), lam_s, math.nan
+            return (
+                False,
+                (
+                    "A + A^T is not positive definite in these coordinates "
+                    f"(lambda_min = {lam_s:.3g})"
+                ),
+                lam_s,
+                math.nan,
+            )
         if lam_d <= 1e-12 * max(1.0, float(np.abs(Ds).max())):
-            return False, f"D is not positive definite (lambda_min of its symmetric part = " \
-                          f"{lam_d:.3g})", lam_s, math.nan
+            return (
+                False,
+                f"D is not positive definite (lambda_min of its symmetric part = {lam_d:.3g})",
+                lam_s,
+                math.nan,
+            )
         E = B + C.T
         nrm = float(np.linalg.norm(E, 2)) if E.size else 0.0
         rhs = nrm**2 / lam_d
@@ -684,12 +737,19 @@ def _paper_condition(formation: Formation, target: np.ndarray, step: MergeStep,
         reason = why or "the condition holds for no gain in the search range"
         if not ok:
             reason = f"hypothesis fails: {why}"
-        return PaperCondition(bool(intervals), reason, name, (), None,
-                              lhs if math.isfinite(lhs) else None,
-                              rhs if math.isfinite(rhs) else None)
+        return PaperCondition(
+            bool(intervals),
+            reason,
+            name,
+            (),
+            None,
+            lhs if math.isfinite(lhs) else None,
+            rhs if math.isfinite(rhs) else None,
+        )
     bound = intervals[0].low if intervals[0].low is not None else lo
-    return PaperCondition(True, "", name, intervals, bound,
-                          lhs if ok else None, rhs if ok else None)
+    return PaperCondition(
+        True, "", name, intervals, bound, lhs if ok else None, rhs if ok else None
+    )
 
 
 # -------------------------------------------------------------- synthesis
@@ -777,8 +837,11 @@ def synthesize(
             free = {k: float(gains[k]) / k0 for k in new}  # type: ignore[arg-type]
         else:
             free = {}
-        fixed = {k: float(gains[k]) for k in _edges_among(formation, placed)  # type: ignore[arg-type]
-                 if k not in free}
+        fixed = {
+            k: float(gains[k])
+            for k in _edges_among(formation, placed)  # type: ignore[arg-type]
+            if k not in free
+        }
         sysm = _System(formation, target, placed, fixed, free, unit, cache, dirty)
         label = f"step {si} ({_names(formation, st.agents)}, {st.case})"
         notes: list[str] = []
@@ -789,10 +852,25 @@ def synthesize(
         if not free:
             done = _System(formation, target, placed, fixed, {}, unit, cache, dirty, True)
             a = done.alpha_const
-            steps.append(StepGains(si, st.agents, st.case, tuple(new), (), (), (), None, "fixed",
-                                   PaperCondition(False, "no new edges", None), None, "fixed",
-                                   a, bool(done.const_ok and a < 0 and done.n_sinks == 1),
-                                   sysm.size))
+            steps.append(
+                StepGains(
+                    si,
+                    st.agents,
+                    st.case,
+                    tuple(new),
+                    (),
+                    (),
+                    (),
+                    None,
+                    "fixed",
+                    PaperCondition(False, "no new edges", None),
+                    None,
+                    "fixed",
+                    a,
+                    bool(done.const_ok and a < 0 and done.n_sinks == 1),
+                    sysm.size,
+                )
+            )
             continue
         intervals = _level_set(sysm, 0.0, lo, hi)
         if not intervals:
@@ -800,17 +878,21 @@ def synthesize(
         elif intervals[0].low is not None:
             status, kmin = "boundary", intervals[0].low
         elif sysm.stable_as_k_to_zero() and all(
-                sysm.margin_fn(0.0)(lo * 10.0**-j) < 0 for j in (1, 2, 3)):
+            sysm.margin_fn(0.0)(lo * 10.0**-j) < 0 for j in (1, 2, 3)
+        ):
             # stable at the bottom of the range and, to first order, for every smaller k
             status, kmin = "zero", 0.0
             if st.case == "unilateral" and len(st.agents) == 1:
-                notes.append("unilateral: the joining agent's block -k sum_e M_e decouples and "
-                             "is stable for every k > 0 (Proposition 3)")
+                notes.append(
+                    "unilateral: the joining agent's block -k sum_e M_e decouples and "
+                    "is stable for every k > 0 (Proposition 3)"
+                )
         else:
             status, kmin = "below-range", None
         if st.case == "unilateral" and not intervals and sysm.alpha_const >= 0:
-            notes.append("the formation before this step is not stable; a unilateral step "
-                         "cannot change that")
+            notes.append(
+                "the formation before this step is not stable; a unilateral step cannot change that"
+            )
         # the design target
         kmr = best_rate = best_k = None
         rate_intervals: tuple[Interval, ...] = ()
@@ -820,11 +902,15 @@ def synthesize(
                 kmr = rate_intervals[0].low if rate_intervals[0].low is not None else lo
             else:
                 best_k, best_rate = _best_rate(sysm, lo, hi)
-                findings.append(Finding(
-                    "gains-min-rate", "error",
-                    f"{label}: decay rate {min_rate:g} is unreachable in the gain range "
-                    f"[{lo:g}, {hi:g}]; the best reachable is {best_rate:.4g} at k = "
-                    f"{best_k:.4g}"))
+                findings.append(
+                    Finding(
+                        "gains-min-rate",
+                        "error",
+                        f"{label}: decay rate {min_rate:g} is unreachable in the gain range "
+                        f"[{lo:g}, {hi:g}]; the best reachable is {best_rate:.4g} at k = "
+                        f"{best_k:.4g}",
+                    )
+                )
         # the gain to use
         gk: float | None
         if missing:
@@ -837,56 +923,95 @@ def synthesize(
                 source = "none"
                 best_k, best_rate = _best_rate(sysm, lo, hi)
                 gk = best_k
-                findings.append(Finding(
-                    "gains-none", "error",
-                    f"{label}: no gain in [{lo:g}, {hi:g}] stabilizes the merged formation "
-                    f"(the least unstable is k = {best_k:.4g} with spectral abscissa "
-                    f"{-best_rate:.4g}; later steps are analysed with it)"
-                    + (f"; {degenerate}" if degenerate else "")))
+                findings.append(
+                    Finding(
+                        "gains-none",
+                        "error",
+                        f"{label}: no gain in [{lo:g}, {hi:g}] stabilizes the merged formation "
+                        f"(the least unstable is k = {best_k:.4g} with spectral abscissa "
+                        f"{-best_rate:.4g}; later steps are analysed with it)"
+                        + (f"; {degenerate}" if degenerate else ""),
+                    )
+                )
             for k in missing:
                 gains[k] = gk * free[k]
         else:
             source = "spec"
             gk = float(gains[new[0]])  # type: ignore[arg-type]
-            if min_rate is not None and rate_intervals and not any(
-                    iv.contains(gk) for iv in rate_intervals):
-                findings.append(Finding(
-                    "gains-min-rate", "error",
-                    f"{label}: the spec's gains give decay rate {-sysm.alpha(gk):.4g}, below the "
-                    f"required {min_rate:g}; gains of {formation.edge_key(formation.edges[new[0]])}"
-                    f" (others scaled with it) that reach it: "
-                    f"{_fmt_intervals(rate_intervals, lo, hi)}"))
+            if (
+                min_rate is not None
+                and rate_intervals
+                and not any(iv.contains(gk) for iv in rate_intervals)
+            ):
+                findings.append(
+                    Finding(
+                        "gains-min-rate",
+                        "error",
+                        f"{label}: the spec's gains give decay rate {-sysm.alpha(gk):.4g}, below the "
+                        f"required {min_rate:g}; gains of {formation.edge_key(formation.edges[new[0]])}"
+                        f" (others scaled with it) that reach it: "
+                        f"{_fmt_intervals(rate_intervals, lo, hi)}",
+                    )
+                )
             if not any(iv.contains(gk) for iv in intervals):
-                findings.append(Finding(
-                    "gains-unstable", "error",
-                    f"{label}: the spec's gains {_gain_list(formation, new, gains)} do not "
-                    f"stabilize the merged formation (spectral abscissa {sysm.alpha(gk):.4g}); "
-                    f"stabilizing values of {formation.edge_key(formation.edges[new[0]])} "
-                    f"(others scaled with it): {_fmt_intervals(intervals, lo, hi)}"))
+                findings.append(
+                    Finding(
+                        "gains-unstable",
+                        "error",
+                        f"{label}: the spec's gains {_gain_list(formation, new, gains)} do not "
+                        f"stabilize the merged formation (spectral abscissa {sysm.alpha(gk):.4g}); "
+                        f"stabilizing values of {formation.edge_key(formation.edges[new[0]])} "
+                        f"(others scaled with it): {_fmt_intervals(intervals, lo, hi)}",
+                    )
+                )
         a_chosen = certified = None
         if gk is not None:
             fixed_now = {k: float(gains[k]) for k in _edges_among(formation, placed)}  # type: ignore[arg-type]
             done = _System(formation, target, placed, fixed_now, {}, unit, cache, dirty, True)
             a_chosen = done.alpha_const
             certified = bool(done.const_ok and a_chosen < 0 and done.n_sinks == 1)
-        paper = (_paper_condition(formation, target, st, placed, fixed, free, unit, lo, hi, gk)
-                 if len(placed) <= PAPER_LIMIT else
-                 PaperCondition(False, f"not evaluated: more than {PAPER_LIMIT} agents", None))
-        q = next((quoted[formation.edge_key(formation.edges[k])] for k in new
-                  if formation.edge_key(formation.edges[k]) in quoted), None)
+        paper = (
+            _paper_condition(formation, target, st, placed, fixed, free, unit, lo, hi, gk)
+            if len(placed) <= PAPER_LIMIT
+            else PaperCondition(False, f"not evaluated: more than {PAPER_LIMIT} agents", None)
+        )
+        q = next(
+            (
+                quoted[formation.edge_key(formation.edges[k])]
+                for k in new
+                if formation.edge_key(formation.edges[k]) in quoted
+            ),
+            None,
+        )
         if q is not None:
             paper = PaperCondition(**{**paper.__dict__, "quoted": float(q)})
         here = next((iv for iv in intervals if gk is not None and iv.contains(gk)), None)
         for k in new:
             if here is not None:  # no entry: the step's gain is not stabilizing
                 step_intervals[k] = here
-        steps.append(StepGains(
-            index=si, agents=st.agents, case=st.case, edges=tuple(new),
-            free_edges=tuple(free), weights=tuple(free.values()),
-            stabilizing_intervals=tuple(intervals), exact_min_gain=kmin, min_gain_status=status,
-            paper=paper, gain=gk, gain_source=source, spectral_abscissa=a_chosen,
-            certified=bool(certified), block_size=sysm.size, min_rate_gain=kmr,
-            best_rate=best_rate, best_rate_gain=best_k, notes=tuple(notes)))
+        steps.append(
+            StepGains(
+                index=si,
+                agents=st.agents,
+                case=st.case,
+                edges=tuple(new),
+                free_edges=tuple(free),
+                weights=tuple(free.values()),
+                stabilizing_intervals=tuple(intervals),
+                exact_min_gain=kmin,
+                min_gain_status=status,
+                paper=paper,
+                gain=gk,
+                gain_source=source,
+                spectral_abscissa=a_chosen,
+                certified=bool(certified),
+                block_size=sysm.size,
+                min_rate_gain=kmr,
+                best_rate=best_rate,
+                best_rate_gain=best_k,
+                notes=tuple(notes),
+            )
+        )
 
     final: Stability | None = None
     spec_rate: float | None = None
@@ -900,33 +1025,66 @@ def synthesize(
             maxinfo, gains = _maximize(formation, target, unit, merge, gains, lo, hi, per_edge)
         final = stability(formation, target, np.array(gains, dtype=float))
         if not final.certified:
-            findings.append(Finding(
-                "gains-final", "error",
-                "the final formation is not certified stable with these gains: "
-                + "; ".join(final.reasons)))
+            findings.append(
+                Finding(
+                    "gains-final",
+                    "error",
+                    "the final formation is not certified stable with these gains: "
+                    + "; ".join(final.reasons),
+                )
+            )
     marg: list[Margin] = []
     if margins and final is not None and not final.stable:
-        findings.append(Finding(
-            "gains-no-margins", "info",
-            "no gain margins: the final formation is not stable at these gains"))
+        findings.append(
+            Finding(
+                "gains-no-margins",
+                "info",
+                "no gain margins: the final formation is not stable at these gains",
+            )
+        )
     if margins and final is not None and final.stable:
-        marg = _margins(formation, target, unit, merge, np.array(gains, float), lo, hi,
-                        step_intervals, per_edge or m <= MARGIN_EDGE_LIMIT)
+        marg = _margins(
+            formation,
+            target,
+            unit,
+            merge,
+            np.array(gains, float),
+            lo,
+            hi,
+            step_intervals,
+            per_edge or m <= MARGIN_EDGE_LIMIT,
+        )
         for mg in marg:
             if mg.critical_later:
                 names = ", ".join(formation.edge_key(formation.edges[k]) for k in mg.edges)
-                findings.append(Finding(
-                    "gains-critical-later", "warning",
-                    f"{names}: gain {mg.value:.4g} is inside its own step's stabilizing range "
-                    f"{_fmt_intervals([mg.at_step] if mg.at_step else [], lo, hi)}, but in the final "
-                    f"formation only {_fmt_intervals([mg.final], lo, hi)} keeps it stable: a later step "
-                    "closed a cycle through it"))
+                findings.append(
+                    Finding(
+                        "gains-critical-later",
+                        "warning",
+                        f"{names}: gain {mg.value:.4g} is inside its own step's stabilizing range "
+                        f"{_fmt_intervals([mg.at_step] if mg.at_step else [], lo, hi)}, but in the final "
+                        f"formation only {_fmt_intervals([mg.final], lo, hi)} keeps it stable: a later step "
+                        "closed a cycle through it",
+                    )
+                )
     return GainsResult(
-        steps=tuple(steps), gains=tuple(gains), final=final, margins=tuple(marg),
-        search_range=(lo, hi), min_rate=min_rate, findings=tuple(findings), maximize=maxinfo,
+        steps=tuple(steps),
+        gains=tuple(gains),
+        final=final,
+        margins=tuple(marg),
+        search_range=(lo, hi),
+        min_rate=min_rate,
+        findings=tuple(findings),
+        maximize=maxinfo,
         spec_rate=spec_rate,
-        tolerances={"root_rtol": ROOT_RTOL, "stability_rtol": STABILITY_RTOL,
-                    "grid_points": GRID_POINTS, "kron_limit": KRON_LIMIT, "safety": SAFETY})
+        tolerances={
+            "root_rtol": ROOT_RTOL,
+            "stability_rtol": STABILITY_RTOL,
+            "grid_points": GRID_POINTS,
+            "kron_limit": KRON_LIMIT,
+            "safety": SAFETY,
+        },
+    )
 
 
 def _best_rate(sysm: _System, lo: float, hi: float) -> tuple[float, float]:
@@ -935,8 +1093,12 @@ def _best_rate(sysm: _System, lo: float, hi: float) -> tuple[float, float]:
     vals = [sysm.alpha(float(k)) for k in grid]
     j = int(np.argmin(vals))
     a, b = grid[max(j - 1, 0)], grid[min(j + 1, len(grid) - 1)]
-    r = minimize_scalar(lambda t: sysm.alpha(math.exp(t)), bounds=(math.log(a), math.log(b)),
-                        method="bounded", options={"xatol": 1e-9})
+    r = minimize_scalar(
+        lambda t: sysm.alpha(math.exp(t)),
+        bounds=(math.log(a), math.log(b)),
+        method="bounded",
+        options={"xatol": 1e-9},
+    )
     k = float(math.exp(r.x)) if r.fun < vals[j] else float(grid[j])
     return k, -sysm.alpha(k)
 
@@ -959,12 +1121,17 @@ def _fmt_intervals(ivs: Sequence[Interval], lo: float, hi: float) -> str:
     """Intervals as text; an end at the edge of the search range shows as <=lo or >=hi."""
     if not ivs:
         return "none"
-    return " U ".join(f"({f'<={lo:g}' if i.low is None else f'{i.low:.4g}'}, "
-                      f"{f'>={hi:g}' if i.high is None else f'{i.high:.4g}'})" for i in ivs)
+    return " U ".join(
+        f"({f'<={lo:g}' if i.low is None else f'{i.low:.4g}'}, "
+        f"{f'>={hi:g}' if i.high is None else f'{i.high:.4g}'})"
+        for i in ivs
+    )
 
 
 def _scale(iv: Interval, s: float) -> Interval:
-    return Interval(None if iv.low is None else iv.low * s, None if iv.high is None else iv.high * s)
+    return Interval(
+        None if iv.low is None else iv.low * s, None if iv.high is None else iv.high * s
+    )
 
 
 def _ok(sysm: _System, k: float, r: float) -> bool:
@@ -986,18 +1153,28 @@ def _degenerate_step(formation: Formation, target: np.ndarray, st: MergeStep) ->
         keys.append(formation.edge_key(e))
     if len(rows) < 2:
         return ""
-    s = max(abs(float(rows[i][0] * rows[j][1] - rows[i][1] * rows[j][0]))
-            for i in range(len(rows)) for j in range(i + 1, len(rows)))
+    s = max(
+        abs(float(rows[i][0] * rows[j][1] - rows[i][1] * rows[j][0]))
+        for i in range(len(rows))
+        for j in range(i + 1, len(rows))
+    )
     if s < DEGENERATE_SIN:
-        return (f"{formation.agents[v].id}'s constraints {', '.join(keys)} are parallel to first "
-                f"order at the target shape (|sin| = {s:.2g} < {DEGENERATE_SIN:g}): the merged "
-                "formation is degenerate and no gain makes it exponentially stable")
+        return (
+            f"{formation.agents[v].id}'s constraints {', '.join(keys)} are parallel to first "
+            f"order at the target shape (|sin| = {s:.2g} < {DEGENERATE_SIN:g}): the merged "
+            "formation is degenerate and no gain makes it exponentially stable"
+        )
     return ""
 
 
-def _final_system(formation: Formation, target: np.ndarray, unit: np.ndarray,
-                  gains: np.ndarray, free: dict[int, float],
-                  cache: dict[frozenset[int], tuple[float, bool]] | None = None) -> _System:
+def _final_system(
+    formation: Formation,
+    target: np.ndarray,
+    unit: np.ndarray,
+    gains: np.ndarray,
+    free: dict[int, float],
+    cache: dict[frozenset[int], tuple[float, bool]] | None = None,
+) -> _System:
     """The final formation with the ``free`` edges' gain as the variable.
 
     ``cache`` lets calls for different edges at the same gains share the blocks
@@ -1008,14 +1185,23 @@ def _final_system(formation: Formation, target: np.ndarray, unit: np.ndarray,
     return _System(formation, target, list(range(formation.n)), fixed, free, unit, cache, dirty)
 
 
-def _final_alpha(formation: Formation, target: np.ndarray, unit: np.ndarray,
-                 gains: np.ndarray) -> float:
+def _final_alpha(
+    formation: Formation, target: np.ndarray, unit: np.ndarray, gains: np.ndarray
+) -> float:
     return _final_system(formation, target, unit, gains, {}).alpha(0.0)
 
 
-def _margins(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: MergeResult,
-             gains: np.ndarray, lo: float, hi: float, step_intervals: dict[int, Interval],
-             per_edge: bool) -> list[Margin]:
+def _margins(
+    formation: Formation,
+    target: np.ndarray,
+    unit: np.ndarray,
+    merge: MergeResult,
+    gains: np.ndarray,
+    lo: float,
+    hi: float,
+    step_intervals: dict[int, Interval],
+    per_edge: bool,
+) -> list[Margin]:
     """For each edge (or step group), the stabilizing interval of its gain, the others fixed."""
     groups: list[list[int]]
     if per_edge:
@@ -1037,17 +1223,20 @@ def _margins(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: 
         at_step = step_intervals.get(grp[0])
         crit = False
         if at_step is not None:
-            narrower_low = fin.low is not None and (at_step.low is None or fin.low > at_step.low
-                                                    * (1 + 1e-6))
-            narrower_high = fin.high is not None and (at_step.high is None or fin.high
-                                                      < at_step.high * (1 - 1e-6))
+            narrower_low = fin.low is not None and (
+                at_step.low is None or fin.low > at_step.low * (1 + 1e-6)
+            )
+            narrower_high = fin.high is not None and (
+                at_step.high is None or fin.high < at_step.high * (1 - 1e-6)
+            )
             crit = narrower_low or narrower_high
         out.append(Margin(tuple(grp), k0, fin, at_step, crit))
     return out
 
 
-def _rank1_margin(sysm: _System, k0: float, lo: float, hi: float,
-                  eig_cache: dict | None = None) -> Interval | None:  # type: ignore[type-arg]
+def _rank1_margin(
+    sysm: _System, k0: float, lo: float, hi: float, eig_cache: dict | None = None
+) -> Interval | None:  # type: ignore[type-arg]
     """Stabilizing interval around ``k0`` of a gain entering as a rank-1 term (Nyquist test).
 
     At the target an edge's block ``M_e`` has rank 1, so ``A(k) = A* + (k - k0) b c^T``
@@ -1096,8 +1285,11 @@ def _rank1_margin(sysm: _System, k0: float, lo: float, hi: float,
         if fa == 0.0:
             roots.append(float(a))
         elif (fa < 0) != (fb < 0):
-            roots.append(float(brentq(lambda w: float(G(np.array([w]))[0].imag), a, b_,
-                                      xtol=1e-15, rtol=1e-13)))
+            roots.append(
+                float(
+                    brentq(lambda w: float(G(np.array([w]))[0].imag), a, b_, xtol=1e-15, rtol=1e-13)
+                )
+            )
     ks = []
     for w in roots:
         gv = complex(G(np.array([w]))[0])
@@ -1111,13 +1303,21 @@ def _rank1_margin(sysm: _System, k0: float, lo: float, hi: float,
             continue
         if not (f(math.sqrt(end * k0)) < 0 <= f(end * out)):
             return None  # re-check failed: let the caller use the level set
-    return Interval(None if low is None or low <= lo else low,
-                    None if high is None or high >= hi else high)
+    return Interval(
+        None if low is None or low <= lo else low, None if high is None or high >= hi else high
+    )
 
 
-def _maximize(formation: Formation, target: np.ndarray, unit: np.ndarray, merge: MergeResult,
-              gains: list[float | None], lo: float, hi: float,
-              per_edge: bool) -> tuple[dict[str, object], list[float | None]]:
+def _maximize(
+    formation: Formation,
+    target: np.ndarray,
+    unit: np.ndarray,
+    merge: MergeResult,
+    gains: list[float | None],
+    lo: float,
+    hi: float,
+    per_edge: bool,
+) -> tuple[dict[str, object], list[float | None]]:
     """Maximise the final decay rate over the free gains (log scale, within the range).
 
     The spectral abscissa is not smooth where eigenvalues collide, so no
@@ -1133,8 +1333,11 @@ def _maximize(formation: Formation, target: np.ndarray, unit: np.ndarray, merge:
         groups = [g for g in groups if g]
     base = np.array(gains, dtype=float)
     if not groups:
-        return {"groups": 0, "rate": -_final_alpha(formation, target, unit, base),
-                "method": "nothing to choose: every gain is given"}, gains
+        return {
+            "groups": 0,
+            "rate": -_final_alpha(formation, target, unit, base),
+            "method": "nothing to choose: every gain is given",
+        }, gains
 
     def expand(t: np.ndarray) -> np.ndarray:
         g = base.copy()
@@ -1154,10 +1357,12 @@ def _maximize(formation: Formation, target: np.ndarray, unit: np.ndarray, merge:
     for _sweep in range(4):
         improved = False
         for i in range(len(groups)):
+
             def f1(x: float, i: int = i) -> float:
                 tt = t.copy()
                 tt[i] = x
                 return obj(tt)
+
             vals = [f1(x) for x in grid]
             evals += len(grid)
             j = int(np.argmin(vals))
@@ -1170,15 +1375,25 @@ def _maximize(formation: Formation, target: np.ndarray, unit: np.ndarray, merge:
         if not improved:
             break
     if len(groups) > 1:
-        r = minimize(obj, t, method="Nelder-Mead",
-                     options={"xatol": 1e-6, "fatol": 1e-10, "maxfev": 400 * len(groups)})
+        r = minimize(
+            obj,
+            t,
+            method="Nelder-Mead",
+            options={"xatol": 1e-6, "fatol": 1e-10, "maxfev": 400 * len(groups)},
+        )
         evals += int(r.nfev)
         if r.fun < best:
             t, best = np.clip(r.x, math.log(lo), math.log(hi)), float(r.fun)
     g = expand(t)
-    return ({"groups": len(groups), "rate": -best, "evaluations": evals,
-             "method": "coordinate search (grid + bounded Brent) then Nelder-Mead, log gains"},
-            [float(x) for x in g])
+    return (
+        {
+            "groups": len(groups),
+            "rate": -best,
+            "evaluations": evals,
+            "method": "coordinate search (grid + bounded Brent) then Nelder-Mead, log gains",
+        },
+        [float(x) for x in g],
+    )
 
 
 # ------------------------------------------------------- certification only
@@ -1193,8 +1408,9 @@ class StepStability:
     certified: bool
 
 
-def certify_steps(formation: Formation, target: np.ndarray, merge: MergeResult,
-                  gains: Sequence[float]) -> tuple[StepStability, ...]:
+def certify_steps(
+    formation: Formation, target: np.ndarray, merge: MergeResult, gains: Sequence[float]
+) -> tuple[StepStability, ...]:
     """Certify every intermediate formation of ``merge`` at fixed ``gains``.
 
     Uses the SCC block structure: each step re-analyses only the blocks whose
@@ -1212,6 +1428,9 @@ def certify_steps(formation: Formation, target: np.ndarray, merge: MergeResult,
         fixed = {k: float(gains[k]) for k in _edges_among(formation, placed)}
         sysm = _System(formation, target, placed, fixed, {}, unit, cache, dirty, True)
         a = sysm.alpha_const
-        out.append(StepStability(si, st.agents, st.case, a,
-                                 bool(sysm.const_ok and a < 0 and sysm.n_sinks == 1)))
+        out.append(
+            StepStability(
+                si, st.agents, st.case, a, bool(sysm.const_ok and a < 0 and sysm.n_sinks == 1)
+            )
+        )
     return tuple(out)

@@ -93,9 +93,15 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
-def write_spec(source_text: str, gains: Sequence[float | None], out_path: str | os.PathLike[str],
-               *, source_path: str | os.PathLike[str] | None = None,
-               overwrite_input: bool = False, rtol: float = 1e-6) -> Path:
+def write_spec(
+    source_text: str,
+    gains: Sequence[float | None],
+    out_path: str | os.PathLike[str],
+    *,
+    source_path: str | os.PathLike[str] | None = None,
+    overwrite_input: bool = False,
+    rtol: float = 1e-6,
+) -> Path:
     """Write ``source_text`` with ``gains`` filled in to ``out_path``, atomically.
 
     Raises
@@ -105,15 +111,22 @@ def write_spec(source_text: str, gains: Sequence[float | None], out_path: str | 
         text does not re-load with the requested gains (within ``rtol``).
     """
     out = Path(out_path)
-    if source_path is not None and not overwrite_input and out.exists() and \
-            out.resolve() == Path(source_path).resolve():
-        raise HetformError(f"{out}: refusing to overwrite the input spec; choose another file "
-                           "or pass --overwrite")
+    if (
+        source_path is not None
+        and not overwrite_input
+        and out.exists()
+        and out.resolve() == Path(source_path).resolve()
+    ):
+        raise HetformError(
+            f"{out}: refusing to overwrite the input spec; choose another file or pass --overwrite"
+        )
     text = with_gains(source_text, gains)
     check = load_spec_text(text, str(out))
     if check.formation is None:
-        raise HetformError("internal: the edited spec does not load: "
-                           + "; ".join(f.message for f in check.findings))
+        raise HetformError(
+            "internal: the edited spec does not load: "
+            + "; ".join(f.message for f in check.findings)
+        )
     for k, (e, g) in enumerate(zip(check.formation.edges, gains)):
         if g is not None and (e.gain is None or abs(e.gain - g) > rtol * abs(g)):
             raise HetformError(f"internal: edge {k} re-loads with gain {e.gain}, not {g}")

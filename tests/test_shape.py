@@ -66,8 +66,10 @@ def test_realization_without_positions_is_ambiguous():
     f = six_agents()
     bare = make_formation(
         [(a.id, a.sensing) for a in f.agents],
-        [(f.ids[e.tail], f.ids[e.head], e.distance if e.kind == "distance" else e.bearing)
-         for e in f.edges],
+        [
+            (f.ids[e.tail], f.ids[e.head], e.distance if e.kind == "distance" else e.bearing)
+            for e in f.edges
+        ],
     )
     r = realize(bare)
     assert r.count == 4 and r.ambiguous
@@ -91,8 +93,13 @@ def test_redundant_constraint_is_checked_not_averaged():
     # a third constraint on C that the first two contradict
     f = make_formation(
         [("A", "distance", (0, 0)), ("B", "bearing", (4, 0)), ("C", "bearing", (2, 3))],
-        [("A", "B", 4.0), ("B", "A", (-1, 0)), ("C", "A", (-2, -3)), ("C", "B", (2, -3)),
-         ("B", "C", (0, 1))],
+        [
+            ("A", "B", 4.0),
+            ("B", "A", (-1, 0)),
+            ("C", "A", (-2, -3)),
+            ("C", "B", (2, -3)),
+            ("B", "C", (0, 1)),
+        ],
     )
     r = realize(f)
     assert r.count == 0

@@ -123,8 +123,12 @@ def test_merge_derivation_uses_redundant_removal():
 
 def test_no_merge_order_for_non_rigid():
     f = make_formation(
-        [("A", "distance", (0, 0)), ("B", "bearing", (4, 0)), ("C", "distance", (2, 3)),
-         ("D", "distance", (5, 4))],
+        [
+            ("A", "distance", (0, 0)),
+            ("B", "bearing", (4, 0)),
+            ("C", "distance", (2, 3)),
+            ("D", "distance", (5, 4)),
+        ],
         [("A", "B"), ("B", "A"), ("C", "A"), ("C", "B"), ("D", "C")],
     )
     m = merge_order(f)

@@ -65,8 +65,8 @@ def _bear(k, g):
 
 def _place(J, i, j, M):
     """Edge i -> j: J[i, j] += M, J[i, i] -= M (2 x 2 blocks)."""
-    J[2 * i:2 * i + 2, 2 * j:2 * j + 2] += M
-    J[2 * i:2 * i + 2, 2 * i:2 * i + 2] -= M
+    J[2 * i : 2 * i + 2, 2 * j : 2 * j + 2] += M
+    J[2 * i : 2 * i + 2, 2 * i : 2 * i + 2] -= M
 
 
 def _hand_jacobian(pos, edges):
@@ -92,9 +92,9 @@ def _relative(J):
     Z = np.zeros((2 * n, 2 * n - 2))
     for i in range(1, n):
         r = 2 * (i - 1)
-        E[r:r + 2, 2 * i:2 * i + 2] = I2
-        E[r:r + 2, 0:2] = -I2
-        Z[2 * i:2 * i + 2, r:r + 2] = I2
+        E[r : r + 2, 2 * i : 2 * i + 2] = I2
+        E[r : r + 2, 0:2] = -I2
+        Z[2 * i : 2 * i + 2, r : r + 2] = I2
     return E @ J @ Z
 
 
@@ -164,44 +164,74 @@ def _gains_at(stp, eidx, res, k):
 
 
 def _near(k, intervals, rtol=2e-3):
-    return any(b is not None and abs(math.log(k / b)) < rtol
-               for iv in intervals for b in (iv.low, iv.high))
+    return any(
+        b is not None and abs(math.log(k / b)) < rtol for iv in intervals for b in (iv.low, iv.high)
+    )
 
 
 # Formations grown by hetform.generate.grow(n, seed=s, interconnection_share=1.0) as it was
 # at commit e90228e (before grow learned to redraw unstable placements), written out so
 # that these tests do not depend on the generator: ids, sensing, positions, edges.
 _KNOWN = {
-    (4, 6): ([("R1", "distance", (0.0, 0.0)), ("R2", "bearing", (10.0, 0.0)),
-              ("R3", "distance", (15.137194090532766, 13.521418253819913)),
-              ("R4", "bearing", (7.89957591366348, 5.512671317684119))],
-             ["R1R2", "R2R1", "R1R3", "R3R2", "R2R4", "R4R1"]),
-    (4, 4): ([("R1", "distance", (0.0, 0.0)), ("R2", "bearing", (10.0, 0.0)),
-              ("R3", "distance", (7.417718768768513, 2.3538091873745475)),
-              ("R4", "distance", (12.758718474580595, -21.18060042185068))],
-             ["R1R2", "R2R1", "R2R3", "R3R1", "R1R4", "R4R2"]),
-    (5, 26): ([("R1", "distance", (0.0, 0.0)), ("R2", "bearing", (10.0, 0.0)),
-               ("R3", "bearing", (2.0845303863747118, 13.68242680287551)),
-               ("R4", "bearing", (13.123501476315658, 20.444273741212953)),
-               ("R5", "bearing", (-12.854548669441773, 18.55047588204315))],
-              ["R1R2", "R2R1", "R2R3", "R3R1", "R3R4", "R4R2", "R4R5", "R5R3"]),
-    (5, 19): ([("R1", "distance", (0.0, 0.0)), ("R2", "bearing", (10.0, 0.0)),
-               ("R3", "bearing", (-0.6182972354409539, 6.31453096950567)),
-               ("R4", "distance", (24.70235693441118, 11.176864842617135)),
-               ("R5", "bearing", (11.849629785500039, 4.12743664570353))],
-              ["R1R2", "R2R1", "R1R3", "R3R2", "R2R4", "R4R3", "R3R5", "R5R1"]),
-    (5, 12): ([("R1", "distance", (0.0, 0.0)), ("R2", "bearing", (10.0, 0.0)),
-               ("R3", "bearing", (-7.055581426463288, -6.269554710763733)),
-               ("R4", "distance", (-22.635477354998116, -1.6641356965985898)),
-               ("R5", "bearing", (11.128622742800935, 6.578901620545004))],
-              ["R1R2", "R2R1", "R2R3", "R3R1", "R3R4", "R4R1", "R1R5", "R5R2"]),
+    (4, 6): (
+        [
+            ("R1", "distance", (0.0, 0.0)),
+            ("R2", "bearing", (10.0, 0.0)),
+            ("R3", "distance", (15.137194090532766, 13.521418253819913)),
+            ("R4", "bearing", (7.89957591366348, 5.512671317684119)),
+        ],
+        ["R1R2", "R2R1", "R1R3", "R3R2", "R2R4", "R4R1"],
+    ),
+    (4, 4): (
+        [
+            ("R1", "distance", (0.0, 0.0)),
+            ("R2", "bearing", (10.0, 0.0)),
+            ("R3", "distance", (7.417718768768513, 2.3538091873745475)),
+            ("R4", "distance", (12.758718474580595, -21.18060042185068)),
+        ],
+        ["R1R2", "R2R1", "R2R3", "R3R1", "R1R4", "R4R2"],
+    ),
+    (5, 26): (
+        [
+            ("R1", "distance", (0.0, 0.0)),
+            ("R2", "bearing", (10.0, 0.0)),
+            ("R3", "bearing", (2.0845303863747118, 13.68242680287551)),
+            ("R4", "bearing", (13.123501476315658, 20.444273741212953)),
+            ("R5", "bearing", (-12.854548669441773, 18.55047588204315)),
+        ],
+        ["R1R2", "R2R1", "R2R3", "R3R1", "R3R4", "R4R2", "R4R5", "R5R3"],
+    ),
+    (5, 19): (
+        [
+            ("R1", "distance", (0.0, 0.0)),
+            ("R2", "bearing", (10.0, 0.0)),
+            ("R3", "bearing", (-0.6182972354409539, 6.31453096950567)),
+            ("R4", "distance", (24.70235693441118, 11.176864842617135)),
+            ("R5", "bearing", (11.849629785500039, 4.12743664570353)),
+        ],
+        ["R1R2", "R2R1", "R1R3", "R3R2", "R2R4", "R4R3", "R3R5", "R5R1"],
+    ),
+    (5, 12): (
+        [
+            ("R1", "distance", (0.0, 0.0)),
+            ("R2", "bearing", (10.0, 0.0)),
+            ("R3", "bearing", (-7.055581426463288, -6.269554710763733)),
+            ("R4", "distance", (-22.635477354998116, -1.6641356965985898)),
+            ("R5", "bearing", (11.128622742800935, 6.578901620545004)),
+        ],
+        ["R1R2", "R2R1", "R2R3", "R3R1", "R3R4", "R4R1", "R1R5", "R5R2"],
+    ),
 }
 
 
 def _known(n, seed):
     agents, edges = _KNOWN[(n, seed)]
-    return make_formation(agents, [(e[:2], e[2:]) for e in edges], name=f"grown-{n}-{seed}",
-                          merge=[["R1", "R2"]] + [[a[0]] for a in agents[2:]])
+    return make_formation(
+        agents,
+        [(e[:2], e[2:]) for e in edges],
+        name=f"grown-{n}-{seed}",
+        merge=[["R1", "R2"]] + [[a[0]] for a in agents[2:]],
+    )
 
 
 # ============================================================ 1. two agents
@@ -213,12 +243,14 @@ def test_two_agent_core_closed_form(k1, k2):
     # The core step scales both gains together (k, k * k2/k1): every k > 0 stabilizes,
     # and at the spec gains the spectral abscissa is -min(k1, k2).
     pa, pb = (1.0, -2.0), (4.0, 2.0)
-    f = make_formation([("A", "distance", pa), ("B", "bearing", pb)],
-                       [("A", "B", None, k1), ("B", "A", None, k2)])
+    f = make_formation(
+        [("A", "distance", pa), ("B", "bearing", pb)], [("A", "B", None, k1), ("B", "A", None, k2)]
+    )
     g = _unit(pa, pb)
     A_hand = -(k1 * np.outer(g, g) + k2 * (I2 - np.outer(g, g)))
-    _assert_same_spectrum(np.linalg.eigvals(reduced_matrix(f, f.sketch(), None).A),
-                          np.linalg.eigvals(A_hand))
+    _assert_same_spectrum(
+        np.linalg.eigvals(reduced_matrix(f, f.sketch(), None).A), np.linalg.eigvals(A_hand)
+    )
     _assert_same_spectrum(np.linalg.eigvals(A_hand), [-k1, -k2])
     res = _run(f)
     (core,) = res.steps
@@ -233,8 +265,9 @@ def test_two_agent_core_closed_form(k1, k2):
 def test_two_agent_core_default_gain():
     # No gains given: the reference gain is 1 (no median to take), inside (0, inf),
     # so both edges get 1 and the eigenvalues are -1, -1.
-    f = make_formation([("A", "distance", (0, 0)), ("B", "bearing", (3, 1))],
-                       [("A", "B"), ("B", "A")])
+    f = make_formation(
+        [("A", "distance", (0, 0)), ("B", "bearing", (3, 1))], [("A", "B"), ("B", "A")]
+    )
     res = _run(f)
     assert res.gains == (1.0, 1.0)
     assert res.steps[0].gain_source == "default"
@@ -260,8 +293,8 @@ def test_three_agents_unilateral(kind_c):
     pc = (1.0, 3.0)
     f = make_formation(
         [("A", "distance", PA), ("B", "bearing", PB), ("C", kind_c, pc)],
-        [("A", "B", None, K_AB), ("B", "A", None, K_BA), ("C", "A", None, k),
-         ("C", "B", None, k)])
+        [("A", "B", None, K_AB), ("B", "A", None, K_BA), ("C", "A", None, k), ("C", "B", None, k)],
+    )
     pos = [PA, PB, pc]
     blk = _dist if kind_c == "distance" else _bear
     J = np.zeros((6, 6))
@@ -270,10 +303,19 @@ def test_three_agents_unilateral(kind_c):
     _place(J, 2, 0, blk(k, np.array([-1.0, -3.0]) / math.sqrt(10)))
     _place(J, 2, 1, blk(k, np.array([3.0, -3.0]) / math.sqrt(18)))
     np.testing.assert_allclose(jacobian(f, f.sketch(), None), J, atol=1e-12)
-    np.testing.assert_allclose(_hand_jacobian(pos, [(0, 1, "distance", K_AB),
-                                                    (1, 0, "bearing", K_BA),
-                                                    (2, 0, kind_c, k), (2, 1, kind_c, k)]),
-                               J, atol=1e-12)
+    np.testing.assert_allclose(
+        _hand_jacobian(
+            pos,
+            [
+                (0, 1, "distance", K_AB),
+                (1, 0, "bearing", K_BA),
+                (2, 0, kind_c, k),
+                (2, 1, kind_c, k),
+            ],
+        ),
+        J,
+        atol=1e-12,
+    )
     s5 = 1 / math.sqrt(5)
     expected = [-K_AB, -K_BA, -k * (1 - s5), -k * (1 + s5)]
     _assert_same_spectrum(np.linalg.eigvals(_relative(J)), expected)
@@ -288,8 +330,8 @@ def test_three_agents_unilateral(kind_c):
 def _coleader_formation(kind_c, pc, k):
     return make_formation(
         [("A", "distance", PA), ("B", "bearing", PB), ("C", kind_c, pc)],
-        [("A", "B", None, K_AB), ("B", "A", None, K_BA), ("A", "C", None, k),
-         ("C", "B", None, k)])
+        [("A", "B", None, K_AB), ("B", "A", None, K_BA), ("A", "C", None, k), ("C", "B", None, k)],
+    )
 
 
 @pytest.mark.parametrize("kind_c", ["distance", "bearing"])
@@ -311,8 +353,9 @@ def test_three_agents_interconnection_coleader(kind_c, pc):
     lam = np.linalg.eigvals(A4)
     _assert_same_spectrum(np.linalg.eigvals(reduced_matrix(f, f.sketch(), None).A), lam)
     # and the Gram route: spec(A) = spec(K G)
-    _assert_same_spectrum(np.linalg.eigvals(np.diag([K_AB, K_BA, k, k]) @ _gram(f, f.sketch())),
-                          lam)
+    _assert_same_spectrum(
+        np.linalg.eigvals(np.diag([K_AB, K_BA, k, k]) @ _gram(f, f.sketch())), lam
+    )
     res = _run(f)
     step = res.steps[1]
     assert step.case == "interconnection-coleader"
@@ -331,8 +374,8 @@ def test_three_agents_receive_only(kind_c):
     pc = (1.0, 3.0)
     f = make_formation(
         [("A", "distance", PA), ("B", "bearing", PB), ("C", kind_c, pc)],
-        [("A", "B", None, K_AB), ("B", "A", None, K_BA), ("A", "C", None, k),
-         ("B", "C", None, k)])
+        [("A", "B", None, K_AB), ("B", "A", None, K_BA), ("A", "C", None, k), ("B", "C", None, k)],
+    )
     M_AB, M_BA = _dist(K_AB, _unit(PA, PB)), _bear(K_BA, _unit(PB, PA))
     M_AC, M_BC = _dist(k, _unit(PA, pc)), _bear(k, _unit(PB, pc))
     J = np.zeros((6, 6))
@@ -347,9 +390,15 @@ def test_three_agents_receive_only(kind_c):
     assert step.spectral_abscissa == pytest.approx(_abscissa(B4), rel=1e-10)
 
 
-@pytest.mark.parametrize(("kind_c", "kind_d", "x"),
-                         [("distance", "bearing", 0), ("bearing", "distance", 1),
-                          ("distance", "distance", 1), ("bearing", "bearing", 0)])
+@pytest.mark.parametrize(
+    ("kind_c", "kind_d", "x"),
+    [
+        ("distance", "bearing", 0),
+        ("bearing", "distance", 1),
+        ("distance", "distance", 1),
+        ("bearing", "bearing", 0),
+    ],
+)
 def test_interconnection_via_leader(kind_c, kind_d, x):
     # In a heterogeneous formation grown two edges at a time the only 2-DOF agent
     # (leader) is one that joined receive-only, so the smallest leader case has four
@@ -361,10 +410,11 @@ def test_interconnection_via_leader(kind_c, kind_d, x):
     gains = [K_AB, K_BA, 1.0, 1.0, 1.7, 1.7]
     idx = [(0, 1), (1, 0), (0, 2), (1, 2), (2, 3), (3, x)]
     names = "ABCD"
-    f = make_formation([(names[i], kinds[i], pos[i]) for i in range(4)],
-                       [(names[i], names[j], None, g) for (i, j), g in zip(idx, gains,
-                                                                           strict=True)],
-                       merge=[["A", "B"], ["C"], ["D"]])
+    f = make_formation(
+        [(names[i], kinds[i], pos[i]) for i in range(4)],
+        [(names[i], names[j], None, g) for (i, j), g in zip(idx, gains, strict=True)],
+        merge=[["A", "B"], ["C"], ["D"]],
+    )
     J = _hand_jacobian(pos, [(i, j, kinds[i], g) for (i, j), g in zip(idx, gains, strict=True)])
     np.testing.assert_allclose(jacobian(f, f.sketch(), None), J, atol=1e-12)
     lam = np.linalg.eigvals(_relative(J))
@@ -372,8 +422,9 @@ def test_interconnection_via_leader(kind_c, kind_d, x):
     assert [s.case for s in res.steps] == ["core", "receive-only", "interconnection-leader"]
     assert res.steps[2].spectral_abscissa == pytest.approx(float(lam.real.max()), rel=1e-9)
     # the receive-only step, from the 3-agent sub-formation's hand Jacobian
-    J3 = _hand_jacobian(pos[:3], [(i, j, kinds[i], g)
-                                  for (i, j), g in zip(idx[:4], gains[:4], strict=True)])
+    J3 = _hand_jacobian(
+        pos[:3], [(i, j, kinds[i], g) for (i, j), g in zip(idx[:4], gains[:4], strict=True)]
+    )
     assert res.steps[1].spectral_abscissa == pytest.approx(_abscissa(_relative(J3)), rel=1e-9)
 
 
@@ -383,8 +434,10 @@ def test_pure_class_leader_first_follower_core(kind):
     # the remaining coordinate is the edge length (distance) or the transverse offset
     # (bearing) and obeys x' = -k x: stable for every k > 0.  Then C -> A, C -> B
     # (unilateral) adds C's 2x2 block, stable for every k > 0 (Prop. 3).
-    f = make_formation([("A", kind, (0, 0)), ("B", kind, (4, 0)), ("C", kind, (1, 3))],
-                       [("A", "B"), ("C", "A"), ("C", "B")])
+    f = make_formation(
+        [("A", kind, (0, 0)), ("B", kind, (4, 0)), ("C", kind, (1, 3))],
+        [("A", "B"), ("C", "A"), ("C", "B")],
+    )
     s = stability(f, f.sketch(), [1.0, 1.0, 1.0])
     assert s.certified  # the independent path agrees the formation is fine
     res = _run(f)
@@ -395,9 +448,12 @@ def test_pure_class_leader_first_follower_core(kind):
 # ========================================== 3. unilateral: every gain (Prop. 3)
 @settings(max_examples=40, deadline=None)
 @given(
-    r=st.floats(1.0, 10.0), th=st.floats(0.0, 2 * math.pi),
-    u=st.floats(-10.0, 10.0), v=st.floats(-10.0, 10.0),
-    k1=st.floats(0.05, 20.0), k2=st.floats(0.05, 20.0),
+    r=st.floats(1.0, 10.0),
+    th=st.floats(0.0, 2 * math.pi),
+    u=st.floats(-10.0, 10.0),
+    v=st.floats(-10.0, 10.0),
+    k1=st.floats(0.05, 20.0),
+    k2=st.floats(0.05, 20.0),
     kind=st.sampled_from(["distance", "bearing"]),
 )
 def test_unilateral_every_gain_property(r, th, u, v, k1, k2, kind):
@@ -407,9 +463,10 @@ def test_unilateral_every_gain_property(r, th, u, v, k1, k2, kind):
     g1, g2 = _unit(pc, pa), _unit(pc, pb)
     if abs(g1[0] * g2[1] - g1[1] * g2[0]) < 0.1:
         return  # (near-)collinear: Prop. 3 excludes it
-    f = make_formation([("A", "distance", tuple(pa)), ("B", "bearing", tuple(pb)),
-                        ("C", kind, tuple(pc))],
-                       [("A", "B", None, k1), ("B", "A", None, k2), ("C", "A"), ("C", "B")])
+    f = make_formation(
+        [("A", "distance", tuple(pa)), ("B", "bearing", tuple(pb)), ("C", kind, tuple(pc))],
+        [("A", "B", None, k1), ("B", "A", None, k2), ("C", "A"), ("C", "B")],
+    )
     res = _run(f)
     step = res.steps[1]
     assert step.case == "unilateral"
@@ -542,9 +599,15 @@ def test_seed6_step1_nonlinear_simulation_diverges():
     lam = max(z.real for z in stability(sub, p, gains, certify=False).eigenvalues)
     assert 0.03 < lam < 0.06
     x0 = (p + 1e-5 * np.random.default_rng(0).normal(size=p.shape)).ravel()
-    sol = solve_ivp(lambda t, x: velocity(sub, x.reshape(-1, 2), gains, p).ravel(),
-                    (0.0, 150.0), x0, method="LSODA", rtol=1e-10, atol=1e-13,
-                    dense_output=True)
+    sol = solve_ivp(
+        lambda t, x: velocity(sub, x.reshape(-1, 2), gains, p).ravel(),
+        (0.0, 150.0),
+        x0,
+        method="LSODA",
+        rtol=1e-10,
+        atol=1e-13,
+        dense_output=True,
+    )
     assert sol.success
     e = [max_error(sub, sol.sol(t).reshape(-1, 2)) for t in (30.0, 90.0, 150.0)]
     assert e[1] > 5 * e[0] and e[2] > 5 * e[1]
@@ -601,8 +664,14 @@ def test_strictly_positive_exact_minimal_gain():
     (iv,) = stp.stabilizing_intervals
     assert iv.high is None and iv.low == pytest.approx(0.07468, rel=1e-3)
     assert stp.exact_min_gain == iv.low
-    for k, expect in [(iv.low * 0.98, False), (iv.low * 1.02, True), (0.01, False),
-                      (LO, False), (10.0, True), (HI, True)]:
+    for k, expect in [
+        (iv.low * 0.98, False),
+        (iv.low * 1.02, True),
+        (0.01, False),
+        (LO, False),
+        (10.0, True),
+        (HI, True),
+    ]:
         assert _verdict(sub, q, _gains_at(stp, eidx, res, k)) is expect, k
 
 
@@ -627,10 +696,19 @@ def _leader_case(seed, prior=None):
     pts.append(_well(rng, pts, 2, x))
     kinds = ["distance", "bearing"] + [str(rng.choice(["distance", "bearing"])) for _ in "CD"]
     prior = [1.0] * 4 if prior is None else prior
-    edges = [("A", "B", None, prior[0]), ("B", "A", None, prior[1]), ("A", "C", None, prior[2]),
-             ("B", "C", None, prior[3]), ("C", "D"), ("D", "AB"[x])]
-    return make_formation([("ABCD"[i], kinds[i], tuple(pts[i])) for i in range(4)], edges,
-                          merge=[["A", "B"], ["C"], ["D"]])
+    edges = [
+        ("A", "B", None, prior[0]),
+        ("B", "A", None, prior[1]),
+        ("A", "C", None, prior[2]),
+        ("B", "C", None, prior[3]),
+        ("C", "D"),
+        ("D", "AB"[x]),
+    ]
+    return make_formation(
+        [("ABCD"[i], kinds[i], tuple(pts[i])) for i in range(4)],
+        edges,
+        merge=[["A", "B"], ["C"], ["D"]],
+    )
 
 
 PROBE = [1e-4, 1e-2, 1.0, 1e2, 1e4]
@@ -648,12 +726,18 @@ def test_prop3_unilateral_holds_on_200_shapes():
         pts.append(_well(rng, pts, 0, 1, lo=0.2))
         kind = ["distance", "bearing"][i % 2]
         k1, k2 = np.exp(rng.uniform(-2, 2, size=2))
-        f = make_formation([("A", "distance", tuple(pts[0])), ("B", "bearing", tuple(pts[1])),
-                            ("C", kind, tuple(pts[2]))],
-                           [("A", "B", None, k1), ("B", "A", None, k2), ("C", "A"), ("C", "B")])
+        f = make_formation(
+            [
+                ("A", "distance", tuple(pts[0])),
+                ("B", "bearing", tuple(pts[1])),
+                ("C", kind, tuple(pts[2])),
+            ],
+            [("A", "B", None, k1), ("B", "A", None, k2), ("C", "A"), ("C", "B")],
+        )
         stp = _run(f).steps[1]
-        by_synthesis = (stp.min_gain_status == "zero"
-                        and stp.stabilizing_intervals == (Interval(None, None),))
+        by_synthesis = stp.min_gain_status == "zero" and stp.stabilizing_intervals == (
+            Interval(None, None),
+        )
         by_dynamics = all(_verdict(f, f.sketch(), [k1, k2, k, k]) for k in PROBE)
         held += by_synthesis and by_dynamics
     assert held == 200
@@ -699,8 +783,10 @@ def _coleader_case(seed):
         if abs(d1[0] * d2[1] - d1[1] * d2[0]) >= 0.3:
             break
     pts.append(q)
-    return make_formation([("ABC"[i], kinds[i], tuple(pts[i])) for i in range(3)],
-                          [("A", "B"), ("B", "A"), ("AB"[a], "C"), ("C", "AB"[b])])
+    return make_formation(
+        [("ABC"[i], kinds[i], tuple(pts[i])) for i in range(3)],
+        [("A", "B"), ("B", "A"), ("AB"[a], "C"), ("C", "AB"[b])],
+    )
 
 
 def test_prop1_coleader_counts_200_shapes():
@@ -726,8 +812,10 @@ def test_prop1_coleader_counts_200_shapes():
             assert all(v is False for v in verdicts)
             none_k += 1
             example = s if example is None else example
-    print(f"Prop 1, co-leader (3 agents): every k in {all_k}, no k in {none_k}; "
-          f"first failing seed {example}")
+    print(
+        f"Prop 1, co-leader (3 agents): every k in {all_k}, no k in {none_k}; "
+        f"first failing seed {example}"
+    )
     assert all_k + none_k == 200
     assert none_k >= 10 and all_k >= 100  # Prop. 1 fails on a sizeable share of shapes
     # the known failing shape (literal above): R1 -> R3 and R3 -> R2 both distance
@@ -766,8 +854,14 @@ def test_prop2_fails_with_other_prior_gains():
     p = f.sketch()
     sub, keep = f.sub([0, 1, 2])
     assert _verdict(sub, p[keep], prior) is True
-    for k, expect in [(0.1, True), (1.0, True), (1.9, True), (2.2, False), (10.0, False),
-                      (1e4, False)]:
+    for k, expect in [
+        (0.1, True),
+        (1.0, True),
+        (1.9, True),
+        (2.2, False),
+        (10.0, False),
+        (1e4, False),
+    ]:
         assert _verdict(f, p, prior + [k, k]) is expect, k
     stp = _run(f).steps[2]
     assert stp.case == "interconnection-leader"
@@ -810,8 +904,7 @@ K7_PAPER = 3.695  # quoted for k7 = k8 (R4->R5, R5->R6)
 def six():
     f = six_agents()
     p = realize(f).positions
-    res = synthesize(f, p, merge_order(f),
-                     quoted={"R1->R3": K2_PAPER, "R4->R5": K7_PAPER})
+    res = synthesize(f, p, merge_order(f), quoted={"R1->R3": K2_PAPER, "R4->R5": K7_PAPER})
     return f, p, res
 
 
@@ -880,12 +973,19 @@ def test_six_agents_lemma4_at_the_leader_step(six):
     base = {f.edge_key(e): e.gain for e in f.edges}
 
     def blocks(k):
-        es = [(e.tail, e.head, e.kind, k if f.edge_key(e) in ("R3->R4", "R4->R2")
-               else base[f.edge_key(e)]) for e in f.edges
-              if e.tail in placed and e.head in placed]
+        es = [
+            (
+                e.tail,
+                e.head,
+                e.kind,
+                k if f.edge_key(e) in ("R3->R4", "R4->R2") else base[f.edge_key(e)],
+            )
+            for e in f.edges
+            if e.tail in placed and e.head in placed
+        ]
         J = _hand_jacobian(p[:4], es)
         order = old + [v]
-        rows = np.vstack([J[2 * i:2 * i + 2] - J[2 * a:2 * a + 2] for i in order])
+        rows = np.vstack([J[2 * i : 2 * i + 2] - J[2 * a : 2 * a + 2] for i in order])
         cols = [c for i in order for c in (2 * i, 2 * i + 1)]
         M = rows[:, cols]
         nx = 2 * len(old)
@@ -917,12 +1017,13 @@ def test_six_agents_lemma4_at_the_leader_step(six):
 def _lemma4_blocks(f, p, new_edges, a, v, k, prior):
     """[[-A, B], [C, -D]] of xi = (x, y), x = (p_i - p_a)_{i old, i != a}, y = p_v - p_a,
     from the hand Jacobian; ``new_edges`` (edge indices) get gain k, others ``prior``."""
-    es = [(e.tail, e.head, e.kind, k if i in new_edges else prior[i])
-          for i, e in enumerate(f.edges)]
+    es = [
+        (e.tail, e.head, e.kind, k if i in new_edges else prior[i]) for i, e in enumerate(f.edges)
+    ]
     J = _hand_jacobian(p, es)
     old = [i for i in range(f.n) if i not in (a, v)]
     order = old + [v]
-    rows = np.vstack([J[2 * i:2 * i + 2] - J[2 * a:2 * a + 2] for i in order])
+    rows = np.vstack([J[2 * i : 2 * i + 2] - J[2 * a : 2 * a + 2] for i in order])
     cols = [c for i in order for c in (2 * i, 2 * i + 1)]
     M = rows[:, cols]
     nx = 2 * len(old)
@@ -1097,8 +1198,7 @@ def test_maximize_rate_in_a_narrow_range(which):
 
 def test_maximize_rate_keeps_spec_gains():
     f, _ = _certified_grown(5, 1)[0]
-    f = replace(f, edges=tuple(replace(e, gain=2.0) if k < 2 else e
-                               for k, e in enumerate(f.edges)))
+    f = replace(f, edges=tuple(replace(e, gain=2.0) if k < 2 else e for k, e in enumerate(f.edges)))
     base = _run(f)
     best = _run(f, maximize_rate=True)
     assert best.gains[:2] == (2.0, 2.0)
@@ -1124,11 +1224,11 @@ def test_lemma2_inverse_needs_the_weights():
     D = ki * np.outer(_v(ai), _v(ai)) + kj * np.outer(_v(aj), _v(aj))
     # adj(D) = tr(D) I - D = k_i vbar_i vbar_i^T + k_j vbar_j vbar_j^T, det D = k_i k_j sin^2
     correct = (ki * np.outer(_vbar(ai), _vbar(ai)) + kj * np.outer(_vbar(aj), _vbar(aj))) / (
-        ki * kj * s2)
+        ki * kj * s2
+    )
     np.testing.assert_allclose(D @ correct, I2, atol=1e-12)
     printed = (np.outer(_vbar(ai), _vbar(ai)) + np.outer(_vbar(ai), _vbar(aj))) / (ki * kj * s2)
-    typo_fixed = (np.outer(_vbar(ai), _vbar(ai)) + np.outer(_vbar(aj), _vbar(aj))) / (
-        ki * kj * s2)
+    typo_fixed = (np.outer(_vbar(ai), _vbar(ai)) + np.outer(_vbar(aj), _vbar(aj))) / (ki * kj * s2)
     assert np.abs(D @ printed - I2).max() > 0.1
     assert np.abs(D @ typo_fixed - I2).max() > 0.1
     # equal gains k: lmax(D^-1) = (1 + |cos|) / (k sin^2), i.e. ~ 1/k (the paper: 1/k^2)
@@ -1147,8 +1247,9 @@ def test_lemma3_signed_weights_and_spectral_norm():
         S = sum(k[i] * np.outer(_v(al[i]), _v(al[i])) for i in range(3))
         # det(sum k_i v_i v_i^T) = sum_{i<j} k_i k_j sin^2(a_i - a_j) (Cauchy-Binet):
         # Lemma 3's eigenvalue formula holds for signed weights too
-        det = sum(k[i] * k[j] * math.sin(al[i] - al[j]) ** 2
-                  for i in range(3) for j in range(i + 1, 3))
+        det = sum(
+            k[i] * k[j] * math.sin(al[i] - al[j]) ** 2 for i in range(3) for j in range(i + 1, 3)
+        )
         tr = k.sum()
         lam = tr / 2 + math.sqrt(max(tr * tr / 4 - det, 0.0))
         assert lam == pytest.approx(float(np.linalg.eigvalsh(S).max()), rel=1e-9, abs=1e-9)
@@ -1157,12 +1258,18 @@ def test_lemma3_signed_weights_and_spectral_norm():
     # lmax(-(B + C)), smaller than |B + C|_2)
     a1, al_, al1 = 0.2, 1.1, 2.5
     k1, kl, kl1 = 1.0, 1.0, 6.0
-    BC = -kl * np.outer(_v(al_), _v(al_)) + kl1 * np.outer(_v(al1), _v(al1)) \
+    BC = (
+        -kl * np.outer(_v(al_), _v(al_))
+        + kl1 * np.outer(_v(al1), _v(al1))
         - k1 * np.outer(_v(a1), _v(a1))
+    )
     c = (k1 + kl - kl1) / 2
-    paper = c + math.sqrt(c * c + kl * kl1 * math.sin(al_ - al1) ** 2
-                          + k1 * kl1 * math.sin(a1 - al1) ** 2
-                          - k1 * kl * math.sin(a1 - al_) ** 2)
+    paper = c + math.sqrt(
+        c * c
+        + kl * kl1 * math.sin(al_ - al1) ** 2
+        + k1 * kl1 * math.sin(a1 - al1) ** 2
+        - k1 * kl * math.sin(a1 - al_) ** 2
+    )
     assert paper == pytest.approx(float(np.linalg.eigvalsh(-BC).max()), rel=1e-12)
     assert paper < 0.9 * np.linalg.norm(BC, 2)
     # with k_l = k_{l+1} the trace of -(B + C) is k_1 > 0 and the two coincide
@@ -1175,8 +1282,9 @@ def test_f_limit_is_abs_sin():
     t1, t2, t3 = 0.4, 1.3, 2.2
 
     def fmu(mu):
-        return mu / 2 + math.sqrt(mu * mu / 4 + mu * (math.sin(t2) ** 2 - math.sin(t3) ** 2)
-                                  + math.sin(t1) ** 2)
+        return mu / 2 + math.sqrt(
+            mu * mu / 4 + mu * (math.sin(t2) ** 2 - math.sin(t3) ** 2) + math.sin(t1) ** 2
+        )
 
     assert fmu(1e-12) == pytest.approx(abs(math.sin(t1)), rel=1e-9)
     assert fmu(1e-12) != pytest.approx(math.sin(t1) ** 2, rel=1e-2)
