@@ -185,9 +185,29 @@ def compose(text: str, findings: list[Finding]) -> Node | None:
     (``yaml-tag``) and bad or duplicate mapping keys.  Never raises for any text.
     """
     parser = _Parser(text)
+    mark = len(findings)
     try:
         return _compose(parser, findings)
     except yaml.MarkedYAMLError as exc:
+        if "nesting depth" in str(exc.problem) and _Parser is not yaml.SafeLoader:
+            # libyaml >= 0.2.5 stops at 1000 levels while scanning ahead, before the
+            # events reach the MAX_DEPTH check: re-read with the pure-Python parser,
+            # which reports the depth where hetform does, whatever libyaml says.
+            del findings[mark:]
+            dispose = getattr(parser, "dispose", None)
+            if dispose is not None:
+                dispose()
+            parser = yaml.SafeLoader(text)
+            try:
+                return _compose(parser, findings)
+            except yaml.MarkedYAMLError as exc2:
+                findings.append(_syntax_finding(exc2, text))
+            except yaml.YAMLError as exc2:
+                findings.append(_finding("yaml-syntax", f"the YAML cannot be read: {exc2}", None))
+            except (RecursionError, MemoryError):
+                findings.append(_finding(
+                    "yaml-depth", "the YAML is too deeply nested or too large to read", Loc(1, 1)))
+            return None
         findings.append(_syntax_finding(exc, text))
     except yaml.YAMLError as exc:  # ReaderError and friends carry no mark
         findings.append(_finding("yaml-syntax", f"the YAML cannot be read: {exc}", None))
