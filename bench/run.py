@@ -1,10 +1,11 @@
-"""Timings of ``hetform check`` and ``hetform gains`` on generated formations.
+"""Timings and peak memory of ``hetform check`` and ``hetform gains`` on generated formations.
 
-Run ``python bench/run.py`` (add ``--quick`` for the small sizes only).  It prints
-a table and writes ``bench/results.json``.  Formations come from
-:func:`hetform.generate.grow` (seed 1, 30 % interconnection steps), so every run
-measures the same inputs.  These are measurements, not tests: no timing is
-asserted anywhere in the test suite.
+Run ``python bench/run.py`` (``--quick`` for the small sizes only).  Each case runs in
+its own Python process, so its peak resident memory (``ru_maxrss``) is its own; the
+time is wall-clock for the library call alone (generation excluded).  Formations come
+from :func:`hetform.generate.grow` (seed 1, 30 % interconnection steps), so every run
+measures the same inputs.  Prints a table and writes ``bench/results.json``.  These are
+measurements, not tests: no timing is asserted in the test suite.
 """
 
 from __future__ import annotations
@@ -12,43 +13,40 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import time
-import tracemalloc
+import subprocess
+import sys
 from pathlib import Path
 
+CASE = """
+import json, resource, time
 from hetform.check import check_formation, gains_formation
 from hetform.generate import grow
+f = grow({n}, seed=1, interconnection_share=0.3)
+t = time.perf_counter()
+rep = {fn}(f)
+dt = time.perf_counter() - t
+print(json.dumps({{"seconds": dt, "peak_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  "status": rep.status}}))
+"""
 
 
-def measure(fn, *args):  # type: ignore[no-untyped-def]
-    tracemalloc.start()
-    t = time.perf_counter()
-    out = fn(*args)
-    dt = time.perf_counter() - t
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    return out, dt, peak / 2**20
+def run(command: str, n: int) -> dict[str, object]:
+    fn = {"check": "check_formation", "gains": "gains_formation"}[command]
+    out = subprocess.run(
+        [sys.executable, "-c", CASE.format(n=n, fn=fn)], capture_output=True, text=True, check=True
+    )
+    row = json.loads(out.stdout.strip().splitlines()[-1])
+    return {"command": command, "agents": n, **row}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="small sizes only")
     args = ap.parse_args()
-    rows = []
-    check_sizes = (100, 1000) if args.quick else (100, 1000, 2000)
-    gains_sizes = (50,) if args.quick else (50, 200)
-    for n in check_sizes:
-        f = grow(n, seed=1, interconnection_share=0.3)
-        rep, dt, mem = measure(check_formation, f)
-        rows.append(
-            {"command": "check", "agents": n, "seconds": dt, "peak_MiB": mem, "status": rep.status}
-        )
-    for n in gains_sizes:
-        f = grow(n, seed=1, interconnection_share=0.3)
-        rep, dt, mem = measure(gains_formation, f)
-        rows.append(
-            {"command": "gains", "agents": n, "seconds": dt, "peak_MiB": mem, "status": rep.status}
-        )
+    cases = [("check", 100), ("check", 1000), ("gains", 50)]
+    if not args.quick:
+        cases += [("check", 2000), ("gains", 200)]
+    rows = [run(c, n) for c, n in cases]
     print(f"{'command':8} {'agents':>7} {'seconds':>9} {'peak MiB':>9}  status")
     for r in rows:
         print(

@@ -130,30 +130,21 @@ def write_spec(
     for k, (e, g) in enumerate(zip(check.formation.edges, gains)):
         if g is not None and (e.gain is None or abs(e.gain - g) > rtol * abs(g)):
             raise HetformError(f"internal: edge {k} re-loads with gain {e.gain}, not {g}")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-    try:
-        os.chmod(tmp, _umask_mode())
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, out)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return out
+    # newline="": the edited text keeps the input's own line endings (CRLF stays CRLF)
+    return write_text_atomic(text, out, newline="")
 
 
-def write_text_atomic(text: str, out_path: str | os.PathLike[str]) -> Path:
-    """Write ``text`` to ``out_path`` atomically (temporary file + rename)."""
+def write_text_atomic(
+    text: str, out_path: str | os.PathLike[str], *, newline: str | None = None
+) -> Path:
+    """Write ``text`` to ``out_path`` atomically: a temporary file in the same folder
+    (with the mode a plainly created file would get), then :func:`os.replace`."""
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     try:
         os.chmod(tmp, _umask_mode())
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as fh:
             fh.write(text)
         os.replace(tmp, out)
     except BaseException:
