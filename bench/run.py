@@ -3,8 +3,9 @@
 Run ``python bench/run.py`` (``--quick`` for the small sizes only).  Each case runs in
 its own Python process, so its peak resident memory (``ru_maxrss``) is its own; the
 time is wall-clock for the library call alone (generation excluded).  Formations come
-from :func:`hetform.generate.grow` (seed 1, 30 % interconnection steps), so every run
-measures the same inputs.  Prints a table and writes ``bench/results.json``.  These are
+from :func:`hetform.generate.grow` (seed 1, 30 % interconnection steps; for ``gains``
+with every interconnection step checked stabilizable at unit gains, for ``check`` without
+that check, which only ``gains`` needs), so every run measures the same inputs.  Prints a table and writes ``bench/results.json``.  These are
 measurements, not tests: no timing is asserted in the test suite.
 """
 
@@ -21,7 +22,7 @@ CASE = """
 import json, resource, time
 from hetform.check import check_formation, gains_formation
 from hetform.generate import grow
-f = grow({n}, seed=1, interconnection_share=0.3)
+f = grow({n}, seed=1, interconnection_share=0.3, certify={certify})
 t = time.perf_counter()
 rep = {fn}(f)
 dt = time.perf_counter() - t
@@ -33,7 +34,7 @@ print(json.dumps({{"seconds": dt, "peak_MiB": resource.getrusage(resource.RUSAGE
 def run(command: str, n: int) -> dict[str, object]:
     fn = {"check": "check_formation", "gains": "gains_formation"}[command]
     out = subprocess.run(
-        [sys.executable, "-c", CASE.format(n=n, fn=fn)], capture_output=True, text=True, check=True
+        [sys.executable, "-c", CASE.format(n=n, fn=fn, certify=command == "gains")], capture_output=True, text=True, check=True
     )
     row = json.loads(out.stdout.strip().splitlines()[-1])
     return {"command": command, "agents": n, **row}

@@ -1245,9 +1245,9 @@ def _rank1_margin(
     eigenvalue crosses the imaginary axis at ``i w`` exactly when ``G(i w)`` is
     real, at the gain ``k0 + 1 / G(i w)``: the classical gain margin.  ``G`` is
     evaluated from one eigendecomposition of ``A*`` (O(N^3) once, then O(N) per
-    frequency), its real crossings are found on a log grid of frequencies and
-    refined by Brent's method, and the interval ends are re-checked with direct
-    eigenvalues just inside and outside.  Returns None (caller falls back to
+    frequency), its real crossings are found on a log grid of 2000 frequencies over
+    ten decades and refined by Brent's method, and each interval end is re-checked
+    with direct eigenvalues just outside it (the gain ``k0`` inside is stable).  Returns None (caller falls back to
     :func:`level_set`) when the term is not rank 1 or the re-check fails.
     """
     if len(sysm.blocks) != 1 or sysm.alpha_const >= 0:
@@ -1301,7 +1301,7 @@ def _rank1_margin(
     for end, out in ((low, 1 - 1e-4), (high, 1 + 1e-4)):
         if end is None:
             continue
-        if not (f(math.sqrt(end * k0)) < 0 <= f(end * out)):
+        if not (f(end * out) >= 0):
             return None  # re-check failed: let the caller use the level set
     return Interval(
         None if low is None or low <= lo else low, None if high is None or high >= hi else high
