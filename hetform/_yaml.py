@@ -205,8 +205,13 @@ def compose(text: str, findings: list[Finding]) -> Node | None:
             except yaml.YAMLError as exc2:
                 findings.append(_finding("yaml-syntax", f"the YAML cannot be read: {exc2}", None))
             except (RecursionError, MemoryError):
-                findings.append(_finding(
-                    "yaml-depth", "the YAML is too deeply nested or too large to read", Loc(1, 1)))
+                findings.append(
+                    _finding(
+                        "yaml-depth",
+                        "the YAML is too deeply nested or too large to read",
+                        Loc(1, 1),
+                    )
+                )
             return None
         findings.append(_syntax_finding(exc, text))
     except yaml.YAMLError as exc:  # ReaderError and friends carry no mark

@@ -494,8 +494,8 @@ def gains_formation(
         min_rate=min_rate,
         maximize_rate=maximize_rate,
         per_edge=per_edge,
-        quoted=quoted,
-    )  # type: ignore[arg-type]
+        quoted=quoted,  # type: ignore[arg-type]
+    )
     findings.extend(res.findings)
     status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
     return GainsReport(rep.path, status, _sorted_findings(findings), rep, res)

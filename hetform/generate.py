@@ -19,6 +19,7 @@ Complexity: O(n) expected (a bounded number of placement tries per agent).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -119,7 +120,7 @@ def _place(
     v: int,
     inter: bool,
     free: list[int],
-    sensing: list[str],
+    sensing: Sequence[str],
     spread: float,
 ) -> tuple[int, int, np.ndarray]:
     """Two neighbours and a position for agent ``v`` (best of :data:`TRIES` draws)."""
@@ -155,7 +156,7 @@ def _place(
 class _StepChecker:
     """Incremental stability check of a formation grown one agent at a time."""
 
-    def __init__(self, n: int, sensing: list[str], gain: float) -> None:
+    def __init__(self, n: int, sensing: Sequence[str], gain: float) -> None:
         self.sensing = sensing
         self.gain = gain
         self.edges: list[tuple[int, int]] = []

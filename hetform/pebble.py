@@ -255,7 +255,7 @@ class MixedPebbleGame:
     def can_add(self, i: int, j: int, kind: str) -> bool:
         """True iff edge ``i -> j`` of ``kind`` is independent of the accepted edges (no insert)."""
         try:
-            pure = self.by_kind[kind]
+            pure = self.by_kind[kind]  # type: ignore[index]
         except KeyError:
             raise ValueError(f"edge kind must be 'distance' or 'bearing', got {kind!r}") from None
         return pure.can_add(i, j) and self.all.can_add(i, j)
@@ -266,7 +266,7 @@ class MixedPebbleGame:
             return False
         # Both games hold l + 1 pebbles on {i, j} after their own can_add, and
         # neither was touched since, so both inserts succeed.
-        self.by_kind[kind].insert(i, j)
+        self.by_kind[kind].insert(i, j)  # type: ignore[index]
         self.all.insert(i, j)
         return True
 

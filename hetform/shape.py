@@ -105,6 +105,11 @@ class ShapeResult:
     findings: tuple[Finding, ...] = field(default=())
 
 
+def _pt(p: np.ndarray) -> str:
+    """``(x, y)`` rounded to 4 decimals, for messages."""
+    return f"({float(p[0]):.4f}, {float(p[1]):.4f})"
+
+
 # --------------------------------------------------------------------- errors
 def constraint_errors(formation: Formation, p: np.ndarray) -> np.ndarray:
     """Per-edge constraint error at ``p``: ``| |z| - d* | / d*`` or ``|g - g*|``."""
@@ -632,8 +637,8 @@ def realize(
                 "warning",
                 f"the sketch positions are {sketch_dev:.3g} of the shape's diameter from the realized "
                 f"shape (tolerance {SKETCH_TOL:g}); the constraints are authoritative. Largest "
-                f"difference at {formation.agents[worst].id}: sketch {tuple(np.round(sketch[worst], 4))}"  # type: ignore[index]
-                f", realized {tuple(np.round(pos[worst], 4))}",
+                f"difference at {formation.agents[worst].id}: sketch "
+                f"{_pt(sketch[worst])}, realized {_pt(pos[worst])}",  # type: ignore[index]
                 formation.agents[worst].loc,
             )
         )

@@ -448,7 +448,9 @@ def merge_order(formation: Formation) -> MergeResult:
     """
     findings: list[Finding] = []
     if formation.merge is not None:
-        groups = [(list(g), k + 1) for k, g in enumerate(formation.merge)]
+        groups: list[tuple[list[int], int | None]] = [
+            (list(g), k + 1) for k, g in enumerate(formation.merge)
+        ]
         steps, problems = _build_steps(formation, groups)
         seen: set[int] = set()
         for gpos, msg in problems:
@@ -495,7 +497,7 @@ def merge_order(formation: Formation) -> MergeResult:
         )
         return MergeResult(True, (), False, tuple(findings))
     build = peel[::-1]
-    groups = [(build[:2], None)] + [([v], None) for v in build[2:]]
+    groups = [(build[:2], None)] + [([v], None) for v in build[2:]]  # type: ignore[assignment]
     steps, problems = _build_steps(formation, groups)
     for _, msg in problems:
         findings.append(Finding("merge-not-rigid", "error", msg))

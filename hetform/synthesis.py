@@ -806,7 +806,7 @@ def synthesize(
     -------
     GainsResult
     """
-    lo, hi = gain_range or tuple(formation.design.get("gain_range") or SEARCH_RANGE)  # type: ignore[misc]
+    lo, hi = gain_range or tuple(formation.design.get("gain_range") or SEARCH_RANGE)  # type: ignore[misc,arg-type]
     lo, hi = float(lo), float(hi)
     if min_rate is None and formation.design.get("min_rate") is not None:
         min_rate = float(formation.design["min_rate"])  # type: ignore[arg-type]
@@ -838,8 +838,8 @@ def synthesize(
         else:
             free = {}
         fixed = {
-            k: float(gains[k])
-            for k in _edges_among(formation, placed)  # type: ignore[arg-type]
+            k: float(gains[k])  # type: ignore[arg-type]
+            for k in _edges_among(formation, placed)
             if k not in free
         }
         sysm = _System(formation, target, placed, fixed, free, unit, cache, dirty)
