@@ -292,7 +292,8 @@ def _final_text(g: GainsReport, console: Console) -> None:
     if res.maximize is not None:
         console.print(
             f"maximize-rate: rate {res.maximize.get('rate', 0):.6g} (the spec's/default "
-            f"gains give {_g(res.spec_rate)}); {res.maximize.get('method')}",
+            f"gains give {_g(res.spec_rate)}); {res.maximize.get('method')}; "
+            f"{res.maximize.get('note', '')}",
             highlight=False,
             markup=False,
         )

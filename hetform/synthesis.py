@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import networkx as nx
 import numpy as np
@@ -1023,6 +1023,36 @@ def synthesize(
             else:
                 spec_rate = -_final_alpha(formation, target, unit, np.array(gains, float))
             maxinfo, gains = _maximize(formation, target, unit, merge, gains, lo, hi, per_edge)
+            maxinfo["note"] = (
+                "the per-step stabilizing intervals were computed with the gains chosen before "
+                "maximizing; every step was re-certified with the maximizing gains"
+            )
+            # the merge steps must stay stable with the maximizing gains: re-certify them
+            recheck = certify_steps(formation, target, merge, [float(g) for g in gains])  # type: ignore[arg-type]
+            steps = [
+                replace(
+                    s,
+                    gain=None if not s.edges else float(gains[s.edges[0]]),  # type: ignore[arg-type]
+                    gain_source="maximize"
+                    if s.free_edges and s.gain_source != "spec"
+                    else s.gain_source,
+                    spectral_abscissa=r.spectral_abscissa,
+                    certified=r.certified,
+                )
+                for s, r in zip(steps, recheck)
+            ]
+            for s in steps:
+                if not s.certified:
+                    findings.append(
+                        Finding(
+                            "gains-unstable",
+                            "error",
+                            f"step {s.index} ({_names(formation, s.agents)}) is not certified stable "
+                            "with the rate-maximizing gains (spectral abscissa "
+                            f"{s.spectral_abscissa:.4g}): the formation cannot be assembled in this "
+                            "order with them",
+                        )
+                    )
         final = stability(formation, target, np.array(gains, dtype=float))
         if not final.certified:
             findings.append(
