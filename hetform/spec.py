@@ -72,6 +72,8 @@ SPEC_RULES: dict[str, str] = {
 }
 
 _NAME = re.compile(r"[A-Za-z0-9_.-]+")
+#: Largest magnitude of a position coordinate, distance, bearing component, gain or rate.
+MAX_MAGNITUDE = 1e12
 _TOP_KEYS = ("hetform", "name", "description", "dimension", "agents", "edges", "merge", "design")
 _AGENT_KEYS = ("sensing", "position")
 _EDGE_KEYS = ("from", "to", "distance", "bearing", "gain")
@@ -173,6 +175,7 @@ class _AgentEntry:
     sensing: str | None  # None when invalid (already reported)
     position: tuple[float, float] | None
     loc: Loc
+    bad_position: bool = False  # a position was given but rejected (already reported)
 
 
 class _Checker:
@@ -209,7 +212,21 @@ class _Checker:
                 "spec-value", f"{what} must be > 0, got {value}; write a positive number", node.loc
             )
             return None
+        if not self.in_range(value, node, what):
+            return None
         return float(value)
+
+    def in_range(self, value: float, node: Node, what: str) -> bool:
+        """Magnitudes above :data:`MAX_MAGNITUDE` are refused (squares of lengths must not overflow)."""
+        if abs(value) > MAX_MAGNITUDE:
+            self.error(
+                "spec-value",
+                f"{what} is {value:g}, larger than {MAX_MAGNITUDE:g}: hetform computes with "
+                "squared lengths in double precision; rescale the units (e.g. km instead of m)",
+                node.loc,
+            )
+            return False
+        return True
 
     def vector(
         self, node: Node, what: str, form: str = "[x, y]", why: str = " (the dimension is 2)"
@@ -233,6 +250,9 @@ class _Checker:
             for item, axis in zip(node.items, names, strict=True)
         ]
         if xy[0] is None or xy[1] is None:
+            return None
+        if not all(self.in_range(float(x), item, f"{axis} in {what}")
+                   for x, item, axis in zip(xy, node.items, names, strict=True)):
             return None
         return (float(xy[0]), float(xy[1]))
 
@@ -353,8 +373,8 @@ class _Checker:
             fixed = re.sub(r"[^A-Za-z0-9_.-]+", "-", name).strip("-") or "my-formation"
             self.error(
                 "spec-value",
-                f"the name {_yaml.quoted(name)} may only contain letters, digits, `_`, `.` "
-                f"and `-`; write e.g. `name: {fixed}`",
+                f"the name {_yaml.quoted(_yaml._clip(name))} may only contain letters, digits, "
+                f"`_`, `.` and `-`; write e.g. `name: {_yaml._clip(fixed)}`",
                 node.loc,
             )
             return None
@@ -453,6 +473,7 @@ class _Checker:
                 entry.sensing = sensing
         if "position" in fields:
             entry.position = self.vector(fields["position"][1], f"the position of agent {key}")
+            entry.bad_position = entry.position is None
         if entry.sensing is None:
             return None
         return Agent(key, entry.sensing, entry.position, knode.loc)  # type: ignore[arg-type]
@@ -626,6 +647,8 @@ class _Checker:
     ) -> float | tuple[float, float] | None:
         """The constraint of an edge that gives none, from the two sketch positions."""
         need = "distance: <number>" if sensing == DISTANCE else "bearing: [x, y]"
+        if tail.bad_position or head.bad_position:
+            return None  # the position's own finding says what is wrong
         missing = [a.id for a in (tail, head) if a.position is None]
         if missing:
             which = " and ".join(missing)
@@ -766,7 +789,9 @@ class _Checker:
                     )
         if "quoted_min_gains" in fields:
             node = fields["quoted_min_gains"][1]
-            if not isinstance(node, Map):
+            if isinstance(node, Void):
+                pass  # a tag or alias, already reported
+            elif not isinstance(node, Map):
                 self.error(
                     "spec-type",
                     "design.quoted_min_gains must be a mapping of edge names to numbers, such "

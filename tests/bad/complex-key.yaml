@@ -1,0 +1,7 @@
+hetform: 1
+name: t
+agents:
+  A: {sensing: distance, position: [0.0, 0.0]}
+  ? [A, B]
+  : {sensing: distance}
+edges: []

@@ -1,0 +1,8 @@
+hetform: 1
+name: t
+agents:
+  A: {sensing: distance, position: [0.0, 0.0]}
+  B:
+    sensing: distance
+    sensing: bearing
+edges: []

@@ -1,0 +1,2 @@
+- hetform: 1
+- name: t
