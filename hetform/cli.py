@@ -6,6 +6,9 @@ error (bad option, missing file, nothing matched), 3 internal error.
 
 from __future__ import annotations
 
+import glob
+import io
+import os
 import sys
 from enum import Enum
 from pathlib import Path
@@ -13,9 +16,24 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
-from hetform import __version__
-from hetform.check import STATUS_CERTIFIED, FileReport, check_path, gains_path
+from hetform import __version__, _yaml
+from hetform.check import (
+    STATUS_CERTIFIED,
+    STATUS_ERROR,
+    FileReport,
+    check_path,
+    check_text,
+    gains_path,
+)
 from hetform.errors import HetformError, UsageError
+from hetform.formats import (
+    failing,
+    render_github,
+    render_junit,
+    render_rules,
+    render_sarif,
+    render_schema,
+)
 from hetform.report import (
     gains_markdown,
     render_gains_json,
@@ -85,33 +103,164 @@ def _err(msg: str) -> None:
     )
 
 
+class CheckFormat(str, Enum):
+    text = "text"
+    json = "json"
+    github = "github"
+    sarif = "sarif"
+    junit = "junit"
+
+
+_GLOB_CHARS = "*?["
+_SPEC_SUFFIXES = (".yaml", ".yml")
+
+
+def expand_globs(paths: list[Path]) -> list[Path]:
+    """Paths with ``*``, ``?`` or ``[`` that name no file expanded by :func:`glob.glob`
+    (recursive ``**``; sorted; files kept only when ``*.yaml`` / ``*.yml``), duplicates dropped."""
+    out: list[Path] = []
+    seen: set[str] = set()
+    for p in paths:
+        s = str(p)
+        if s != "-" and not p.exists() and any(c in s for c in _GLOB_CHARS):
+            found = [
+                Path(m)
+                for m in sorted(glob.glob(s, recursive=True))
+                if os.path.isdir(m) or m.endswith(_SPEC_SUFFIXES)
+            ]
+        else:
+            found = [p]
+        for q in found:
+            key = "-" if str(q) == "-" else os.path.normpath(os.path.abspath(q))
+            if key not in seen:
+                seen.add(key)
+                out.append(q)
+    return out
+
+
+def _check_stdin(name: str) -> FileReport:
+    """Check the spec on standard input (bytes decoded as :func:`hetform.spec.load_spec` does)."""
+    stream = getattr(sys.stdin, "buffer", None)
+    data = stream.read() if stream is not None else sys.stdin.read().encode("utf-8")
+    text, problem = _yaml.decode(data)
+    if text is None:
+        return FileReport(
+            path=name, status=STATUS_ERROR, findings=(problem,) if problem is not None else ()
+        )
+    return check_text(text, name)
+
+
+def _plain_text(reports: list[FileReport], details: bool) -> str:
+    buf = io.StringIO()
+    con = Console(file=buf, highlight=False, soft_wrap=True, width=100, color_system=None)
+    render_text(reports, con, details=details)
+    return buf.getvalue()
+
+
 @app.command()
 def check(
     paths: list[Path] = typer.Argument(
-        ..., help="Spec files or directories (searched for *.yaml, *.yml)."
+        ...,
+        help="Spec files, directories (searched for *.yaml, *.yml), globs (quoted, ** recurses) "
+        "or - for standard input.",
     ),
-    fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
+    fmt: CheckFormat | None = typer.Option(
+        None,
+        "--format",
+        "-f",
+        help="Output format [default: github when GITHUB_ACTIONS=true, else text].",
+        show_default=False,
+    ),
     brief: bool = typer.Option(False, "--brief", "-b", help="Only verdict lines and findings."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Write the report to this file (atomically), not stdout."
+    ),
+    strict: bool = typer.Option(False, "--strict", help="Warnings fail too (exit 1)."),
+    allow_empty: bool = typer.Option(
+        False, "--allow-empty", help="No spec file matched: exit 0 instead of 2."
+    ),
+    stdin_filename: str = typer.Option(
+        "<stdin>", "--stdin-filename", help="The path reported for the spec read from -."
+    ),
 ) -> None:
     """Validate specs; verdicts on rigidity, persistence, leaders, realizations and merge order."""
-    try:
-        files = collect_paths(paths)
-    except UsageError as exc:
-        _err(str(exc))
-        raise typer.Exit(EXIT_USAGE) from None
-    reports: list[FileReport] = []
-    for p in files:
+    if fmt is None:
+        fmt = CheckFormat.github if os.environ.get("GITHUB_ACTIONS") == "true" else CheckFormat.text
+    sources: list[Path | None] = []  # None: standard input
+    seen: set[str] = set()
+    for p in expand_globs(paths):
+        if str(p) == "-":
+            if None in sources:
+                _err("- (standard input) is given twice")
+                raise typer.Exit(EXIT_USAGE)
+            sources.append(None)
+            continue
+        if not p.exists():
+            _err(f"{p}: no such file or directory")
+            raise typer.Exit(EXIT_USAGE)
         try:
-            reports.append(check_path(p))
+            found = collect_paths([p])
+        except UsageError:  # a directory without specs
+            found = []
+        for q in found:
+            key = os.path.normpath(os.path.abspath(q))
+            if key not in seen:
+                seen.add(key)
+                sources.append(q)
+    if not sources:
+        if allow_empty:
+            files_note = "no spec files matched (looked for *.yaml and *.yml); --allow-empty"
+            Console(stderr=True, soft_wrap=True).print(
+                f"hetform: {files_note}", highlight=False, markup=False
+            )
+        else:
+            _err("no spec files matched (looked for *.yaml and *.yml)")
+            raise typer.Exit(EXIT_USAGE)
+    reports: list[FileReport] = []
+    for src in sources:
+        if src is None:
+            reports.append(_check_stdin(stdin_filename))
+            continue
+        try:
+            reports.append(check_path(src))
         except OSError as exc:
-            _err(f"{p}: cannot read: {exc.strerror or exc}")
+            _err(f"{src}: cannot read: {exc.strerror or exc}")
             raise typer.Exit(EXIT_USAGE) from None
-    if fmt is Format.json:
-        sys.stdout.write(render_json(reports))
+    if fmt is CheckFormat.json:
+        text = render_json(reports)
+    elif fmt is CheckFormat.github:
+        text = render_github(reports)
+    elif fmt is CheckFormat.sarif:
+        text = render_sarif(reports)
+    elif fmt is CheckFormat.junit:
+        text = render_junit(reports, strict=strict)
+    elif output is not None:
+        text = _plain_text(reports, not brief)
     else:
+        text = ""
         render_text(reports, _console(), details=not brief)
-    bad = any(r.status != STATUS_CERTIFIED for r in reports)
+    if output is not None:
+        try:
+            write_text_atomic(text, output)
+        except OSError as exc:
+            _err(f"{output}: cannot write: {exc.strerror or exc}")
+            raise typer.Exit(EXIT_USAGE) from None
+    elif text:
+        sys.stdout.write(text)
+    bad = any(failing(r, strict=strict) for r in reports)
     raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
+
+
+@app.command()
+def rules() -> None:
+    """List every rule id hetform reports, with its one-line description."""
+    sys.stdout.write(render_rules())
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema (draft 2020-12) of spec format 1, for editors and CI."""
+    sys.stdout.write(render_schema())
 
 
 @app.command()

@@ -251,8 +251,10 @@ class _Checker:
         ]
         if xy[0] is None or xy[1] is None:
             return None
-        if not all(self.in_range(float(x), item, f"{axis} in {what}")
-                   for x, item, axis in zip(xy, node.items, names, strict=True)):
+        if not all(
+            self.in_range(float(x), item, f"{axis} in {what}")  # type: ignore[arg-type]
+            for x, item, axis in zip(xy, node.items, names, strict=True)
+        ):
             return None
         return (float(xy[0]), float(xy[1]))
 

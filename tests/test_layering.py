@@ -25,6 +25,7 @@ ORDER = [
     "check",
     "writespec",
     "report",
+    "formats",
     "cli",
     "__main__",
 ]
