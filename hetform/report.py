@@ -39,6 +39,14 @@ def finding_line(path: str, f: Finding) -> str:
     return f"{where}: {f.severity}: {f.message} [{f.rule}]"
 
 
+def print_findings(console: Console, path: str, findings: Sequence[Finding]) -> None:
+    """One ``path:line:col: severity: message [rule]`` line per finding, coloured by severity."""
+    for f in findings:
+        console.print(
+            finding_line(path, f), style=_SEV_STYLE.get(f.severity), highlight=False, markup=False
+        )
+
+
 def verdict_line(rep: FileReport) -> str:
     """One line that says what the file is and whether it passed."""
     head = f"{rep.path}: {rep.status}"
@@ -77,13 +85,7 @@ def render_text(reports: Sequence[FileReport], console: Console, *, details: boo
         )
         if details and rep.formation is not None:
             _tables(rep, console)
-        for f in rep.findings:
-            console.print(
-                finding_line(rep.path, f),
-                style=_SEV_STYLE.get(f.severity),
-                highlight=False,
-                markup=False,
-            )
+        print_findings(console, rep.path, rep.findings)
         if details and len(reports) > 1:
             console.print()
     if len(reports) > 1:
@@ -261,13 +263,7 @@ def render_gains_text(reports: Sequence[GainsReport], console: Console) -> None:
                 console.print(t)
             if res.final is not None:
                 _final_text(g, console)
-        for x in g.findings:
-            console.print(
-                finding_line(g.path, x),
-                style=_SEV_STYLE.get(x.severity),
-                highlight=False,
-                markup=False,
-            )
+        print_findings(console, g.path, g.findings)
 
 
 def _final_text(g: GainsReport, console: Console) -> None:
