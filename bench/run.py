@@ -34,7 +34,10 @@ print(json.dumps({{"seconds": dt, "peak_MiB": resource.getrusage(resource.RUSAGE
 def run(command: str, n: int) -> dict[str, object]:
     fn = {"check": "check_formation", "gains": "gains_formation"}[command]
     out = subprocess.run(
-        [sys.executable, "-c", CASE.format(n=n, fn=fn, certify=command == "gains")], capture_output=True, text=True, check=True
+        [sys.executable, "-c", CASE.format(n=n, fn=fn, certify=command == "gains")],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     row = json.loads(out.stdout.strip().splitlines()[-1])
     return {"command": command, "agents": n, **row}

@@ -10,6 +10,7 @@ import glob
 import io
 import os
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from enum import Enum
 from pathlib import Path
 
@@ -21,12 +22,13 @@ from hetform.check import (
     STATUS_CERTIFIED,
     STATUS_ERROR,
     FileReport,
-    check_path,
     check_text,
     gains_path,
 )
+from hetform.config import Config, ConfigError, apply_config, find_config, load_config
 from hetform.errors import HetformError, UsageError
 from hetform.formats import (
+    ALL_RULES,
     failing,
     render_github,
     render_junit,
@@ -138,16 +140,39 @@ def expand_globs(paths: list[Path]) -> list[Path]:
     return out
 
 
-def _check_stdin(name: str) -> FileReport:
+def _check_stdin(name: str, config: Config) -> FileReport:
     """Check the spec on standard input (bytes decoded as :func:`hetform.spec.load_spec` does)."""
     stream = getattr(sys.stdin, "buffer", None)
     data = stream.read() if stream is not None else sys.stdin.read().encode("utf-8")
+    return _check_bytes(data, name, config)
+
+
+def _check_bytes(data: bytes, name: str, config: Config) -> FileReport:
+    """:func:`hetform.check.check_path` on bytes already read, then :func:`apply_config`."""
     text, problem = _yaml.decode(data)
     if text is None:
         return FileReport(
             path=name, status=STATUS_ERROR, findings=(problem,) if problem is not None else ()
         )
-    return check_text(text, name)
+    return apply_config(check_text(text, name), text, config)
+
+
+def _check_file(src: str, config: Config) -> FileReport | str:
+    """One file's report, or the message of an OSError reading it (run in worker processes)."""
+    try:
+        data = Path(src).read_bytes()
+    except OSError as exc:
+        return f"{src}: cannot read: {exc.strerror or exc}"
+    return _check_bytes(data, src, config)
+
+
+def _check_files(files: list[str], config: Config, jobs: int) -> list[FileReport | str]:
+    """:func:`_check_file` of every file, in input order; ``jobs`` > 1: in that many processes."""
+    jobs = min(jobs, len(files))
+    if jobs <= 1:
+        return [_check_file(f, config) for f in files]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(_check_file, files, [config] * len(files)))
 
 
 def _plain_text(reports: list[FileReport], details: bool) -> str:
@@ -182,10 +207,31 @@ def check(
     stdin_filename: str = typer.Option(
         "<stdin>", "--stdin-filename", help="The path reported for the spec read from -."
     ),
+    config_file: Path | None = typer.Option(
+        None,
+        "--config",
+        help="Severities and ignores from this TOML file [default: .hetform.toml or "
+        "pyproject.toml [tool.hetform], searched from the current folder upwards].",
+        show_default=False,
+    ),
+    jobs: int = typer.Option(
+        1, "--jobs", "-j", min=0, help="Check files in N processes (0: one per CPU)."
+    ),
 ) -> None:
     """Validate specs; verdicts on rigidity, persistence, leaders, realizations and merge order."""
     if fmt is None:
         fmt = CheckFormat.github if os.environ.get("GITHUB_ACTIONS") == "true" else CheckFormat.text
+    try:
+        config = (
+            load_config(config_file, ALL_RULES)
+            if config_file is not None
+            else find_config(Path.cwd(), ALL_RULES)
+        )
+    except ConfigError as exc:
+        _err(str(exc))
+        raise typer.Exit(EXIT_USAGE) from None
+    if jobs == 0:
+        jobs = os.cpu_count() or 1
     sources: list[Path | None] = []  # None: standard input
     seen: set[str] = set()
     for p in expand_globs(paths):
@@ -216,16 +262,15 @@ def check(
         else:
             _err("no spec files matched (looked for *.yaml and *.yml)")
             raise typer.Exit(EXIT_USAGE)
+    files = [str(src) for src in sources if src is not None]
+    checked = iter(_check_files(files, config, jobs))
     reports: list[FileReport] = []
     for src in sources:
-        if src is None:
-            reports.append(_check_stdin(stdin_filename))
-            continue
-        try:
-            reports.append(check_path(src))
-        except OSError as exc:
-            _err(f"{src}: cannot read: {exc.strerror or exc}")
-            raise typer.Exit(EXIT_USAGE) from None
+        rep = _check_stdin(stdin_filename, config) if src is None else next(checked)
+        if isinstance(rep, str):
+            _err(rep)
+            raise typer.Exit(EXIT_USAGE)
+        reports.append(rep)
     if fmt is CheckFormat.json:
         text = render_json(reports)
     elif fmt is CheckFormat.github:

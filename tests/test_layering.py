@@ -23,6 +23,7 @@ ORDER = [
     "synthesis",
     "generate",
     "check",
+    "config",
     "writespec",
     "report",
     "formats",
