@@ -6,26 +6,23 @@ error (bad option, missing file, nothing matched), 3 internal error.
 
 from __future__ import annotations
 
-import glob
 import io
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from enum import Enum
 from pathlib import Path
 
 import typer
 from rich.console import Console
 
-from hetform import __version__, _yaml
+from hetform import __version__
+from hetform.batch import check_sources, gather_sources
 from hetform.check import (
     STATUS_CERTIFIED,
-    STATUS_ERROR,
     FileReport,
-    check_text,
     gains_path,
 )
-from hetform.config import Config, ConfigError, apply_config, find_config, load_config
+from hetform.config import ConfigError, find_config, load_config
 from hetform.errors import HetformError, UsageError
 from hetform.formats import (
     ALL_RULES,
@@ -75,22 +72,6 @@ def _root(
     """hetform reads YAML formation specs and answers with evidence."""
 
 
-def collect_paths(paths: list[Path]) -> list[Path]:
-    """Files named, and ``*.yaml`` / ``*.yml`` below directories (sorted); UsageError if none."""
-    out: list[Path] = []
-    for p in paths:
-        if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.suffix in (".yaml", ".yml") and q.is_file())
-            out.extend(found)
-        elif p.exists():
-            out.append(p)
-        else:
-            raise UsageError(f"{p}: no such file or directory")
-    if not out:
-        raise UsageError("no spec files matched (looked for *.yaml and *.yml)")
-    return out
-
-
 def _console() -> Console:
     """Standard output; at least 100 columns when it is not a terminal (CI logs, pipes)."""
     con = Console(highlight=False, soft_wrap=True)
@@ -113,66 +94,10 @@ class CheckFormat(str, Enum):
     junit = "junit"
 
 
-_GLOB_CHARS = "*?["
-_SPEC_SUFFIXES = (".yaml", ".yml")
-
-
-def expand_globs(paths: list[Path]) -> list[Path]:
-    """Paths with ``*``, ``?`` or ``[`` that name no file expanded by :func:`glob.glob`
-    (recursive ``**``; sorted; files kept only when ``*.yaml`` / ``*.yml``), duplicates dropped."""
-    out: list[Path] = []
-    seen: set[str] = set()
-    for p in paths:
-        s = str(p)
-        if s != "-" and not p.exists() and any(c in s for c in _GLOB_CHARS):
-            found = [
-                Path(m)
-                for m in sorted(glob.glob(s, recursive=True))
-                if os.path.isdir(m) or m.endswith(_SPEC_SUFFIXES)
-            ]
-        else:
-            found = [p]
-        for q in found:
-            key = "-" if str(q) == "-" else os.path.normpath(os.path.abspath(q))
-            if key not in seen:
-                seen.add(key)
-                out.append(q)
-    return out
-
-
-def _check_stdin(name: str, config: Config) -> FileReport:
-    """Check the spec on standard input (bytes decoded as :func:`hetform.spec.load_spec` does)."""
+def _read_stdin() -> bytes:
+    """Standard input as bytes (decoded later exactly as a file is)."""
     stream = getattr(sys.stdin, "buffer", None)
-    data = stream.read() if stream is not None else sys.stdin.read().encode("utf-8")
-    return _check_bytes(data, name, config)
-
-
-def _check_bytes(data: bytes, name: str, config: Config) -> FileReport:
-    """:func:`hetform.check.check_path` on bytes already read, then :func:`apply_config`."""
-    text, problem = _yaml.decode(data)
-    if text is None:
-        return FileReport(
-            path=name, status=STATUS_ERROR, findings=(problem,) if problem is not None else ()
-        )
-    return apply_config(check_text(text, name), text, config)
-
-
-def _check_file(src: str, config: Config) -> FileReport | str:
-    """One file's report, or the message of an OSError reading it (run in worker processes)."""
-    try:
-        data = Path(src).read_bytes()
-    except OSError as exc:
-        return f"{src}: cannot read: {exc.strerror or exc}"
-    return _check_bytes(data, src, config)
-
-
-def _check_files(files: list[str], config: Config, jobs: int) -> list[FileReport | str]:
-    """:func:`_check_file` of every file, in input order; ``jobs`` > 1: in that many processes."""
-    jobs = min(jobs, len(files))
-    if jobs <= 1:
-        return [_check_file(f, config) for f in files]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(_check_file, files, [config] * len(files)))
+    return stream.read() if stream is not None else sys.stdin.read().encode("utf-8")
 
 
 def _plain_text(reports: list[FileReport], details: bool) -> str:
@@ -230,47 +155,22 @@ def check(
     except ConfigError as exc:
         _err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
-    if jobs == 0:
-        jobs = os.cpu_count() or 1
-    sources: list[Path | None] = []  # None: standard input
-    seen: set[str] = set()
-    for p in expand_globs(paths):
-        if str(p) == "-":
-            if None in sources:
-                _err("- (standard input) is given twice")
-                raise typer.Exit(EXIT_USAGE)
-            sources.append(None)
-            continue
-        if not p.exists():
-            _err(f"{p}: no such file or directory")
-            raise typer.Exit(EXIT_USAGE)
-        try:
-            found = collect_paths([p])
-        except UsageError:  # a directory without specs
-            found = []
-        for q in found:
-            key = os.path.normpath(os.path.abspath(q))
-            if key not in seen:
-                seen.add(key)
-                sources.append(q)
+    try:
+        sources = gather_sources(paths)
+        if not sources and not allow_empty:
+            raise UsageError("no spec files matched (looked for *.yaml and *.yml)")
+        reports = check_sources(
+            sources, config, jobs or os.cpu_count() or 1, stdin_filename, _read_stdin
+        )
+    except UsageError as exc:
+        _err(str(exc))
+        raise typer.Exit(EXIT_USAGE) from None
     if not sources:
-        if allow_empty:
-            files_note = "no spec files matched (looked for *.yaml and *.yml); --allow-empty"
-            Console(stderr=True, soft_wrap=True).print(
-                f"hetform: {files_note}", highlight=False, markup=False
-            )
-        else:
-            _err("no spec files matched (looked for *.yaml and *.yml)")
-            raise typer.Exit(EXIT_USAGE)
-    files = [str(src) for src in sources if src is not None]
-    checked = iter(_check_files(files, config, jobs))
-    reports: list[FileReport] = []
-    for src in sources:
-        rep = _check_stdin(stdin_filename, config) if src is None else next(checked)
-        if isinstance(rep, str):
-            _err(rep)
-            raise typer.Exit(EXIT_USAGE)
-        reports.append(rep)
+        Console(stderr=True, soft_wrap=True).print(
+            "hetform: no spec files matched (looked for *.yaml and *.yml); --allow-empty",
+            highlight=False,
+            markup=False,
+        )
     if fmt is CheckFormat.json:
         text = render_json(reports)
     elif fmt is CheckFormat.github:

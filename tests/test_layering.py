@@ -24,6 +24,7 @@ ORDER = [
     "generate",
     "check",
     "config",
+    "batch",
     "writespec",
     "report",
     "formats",

@@ -1,0 +1,140 @@
+"""Which spec files a command line names, and checking them (in parallel when asked).
+
+Library side of ``hetform check``'s inputs: directories are searched for
+``*.yaml`` / ``*.yml``, globs are expanded, ``-`` is standard input, every file is
+checked with :func:`hetform.check.check_text` after decoding exactly as
+:func:`hetform.spec.load_spec` does, and the configuration
+(:func:`hetform.config.apply_config`) is applied.  Problems with the inputs
+themselves (a missing path, an unreadable file) raise :class:`UsageError`.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from hetform import _yaml
+from hetform.check import STATUS_ERROR, FileReport, check_text
+from hetform.config import Config, apply_config
+from hetform.errors import UsageError
+
+
+def collect_paths(paths: list[Path]) -> list[Path]:
+    """Files named, and ``*.yaml`` / ``*.yml`` below directories (sorted); UsageError if none."""
+    out: list[Path] = []
+    for p in paths:
+        if p.is_dir():
+            found = sorted(q for q in p.rglob("*") if q.suffix in (".yaml", ".yml") and q.is_file())
+            out.extend(found)
+        elif p.exists():
+            out.append(p)
+        else:
+            raise UsageError(f"{p}: no such file or directory")
+    if not out:
+        raise UsageError("no spec files matched (looked for *.yaml and *.yml)")
+    return out
+
+
+_GLOB_CHARS = "*?["
+_SPEC_SUFFIXES = (".yaml", ".yml")
+
+
+def expand_globs(paths: list[Path]) -> list[Path]:
+    """Paths with ``*``, ``?`` or ``[`` that name no file expanded by :func:`glob.glob`
+    (recursive ``**``; sorted; files kept only when ``*.yaml`` / ``*.yml``), duplicates dropped."""
+    out: list[Path] = []
+    seen: set[str] = set()
+    for p in paths:
+        s = str(p)
+        if s != "-" and not p.exists() and any(c in s for c in _GLOB_CHARS):
+            found = [
+                Path(m)
+                for m in sorted(glob.glob(s, recursive=True))
+                if os.path.isdir(m) or m.endswith(_SPEC_SUFFIXES)
+            ]
+        else:
+            found = [p]
+        for q in found:
+            key = "-" if str(q) == "-" else os.path.normpath(os.path.abspath(q))
+            if key not in seen:
+                seen.add(key)
+                out.append(q)
+    return out
+
+
+def _check_bytes(data: bytes, name: str, config: Config) -> FileReport:
+    """:func:`hetform.check.check_path` on bytes already read, then :func:`apply_config`."""
+    text, problem = _yaml.decode(data)
+    if text is None:
+        return FileReport(
+            path=name, status=STATUS_ERROR, findings=(problem,) if problem is not None else ()
+        )
+    return apply_config(check_text(text, name), text, config)
+
+
+def _check_file(src: str, config: Config) -> FileReport | str:
+    """One file's report, or the message of an OSError reading it (run in worker processes)."""
+    try:
+        data = Path(src).read_bytes()
+    except OSError as exc:
+        return f"{src}: cannot read: {exc.strerror or exc}"
+    return _check_bytes(data, src, config)
+
+
+def _check_files(files: list[str], config: Config, jobs: int) -> list[FileReport | str]:
+    """:func:`_check_file` of every file, in input order; ``jobs`` > 1: in that many processes."""
+    jobs = min(jobs, len(files))
+    if jobs <= 1:
+        return [_check_file(f, config) for f in files]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(_check_file, files, [config] * len(files)))
+
+
+def gather_sources(paths: list[Path]) -> list[Path | None]:
+    """The spec files named by ``paths`` in order, without duplicates; None stands for ``-``.
+
+    Raises UsageError for a path that does not exist or ``-`` given twice; a
+    directory without specs contributes nothing.
+    """
+    sources: list[Path | None] = []
+    seen: set[str] = set()
+    for p in expand_globs(paths):
+        if str(p) == "-":
+            if None in sources:
+                raise UsageError("- (standard input) is given twice")
+            sources.append(None)
+            continue
+        if not p.exists():
+            raise UsageError(f"{p}: no such file or directory")
+        try:
+            found = collect_paths([p])
+        except UsageError:  # a directory without specs
+            found = []
+        for q in found:
+            key = os.path.normpath(os.path.abspath(q))
+            if key not in seen:
+                seen.add(key)
+                sources.append(q)
+    return sources
+
+
+def check_sources(
+    sources: list[Path | None],
+    config: Config,
+    jobs: int,
+    stdin_name: str,
+    read_stdin: Callable[[], bytes],
+) -> list[FileReport]:
+    """Reports of every source, in order (files in ``jobs`` processes); UsageError if unreadable."""
+    files = [str(src) for src in sources if src is not None]
+    checked = iter(_check_files(files, config, jobs))
+    reports: list[FileReport] = []
+    for src in sources:
+        rep = _check_bytes(read_stdin(), stdin_name, config) if src is None else next(checked)
+        if isinstance(rep, str):
+            raise UsageError(rep)
+        reports.append(rep)
+    return reports
