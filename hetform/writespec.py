@@ -12,6 +12,7 @@ is written, atomically (a temporary file in the same folder, then
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from collections.abc import Sequence
@@ -20,6 +21,7 @@ from pathlib import Path
 import yaml
 
 from hetform.errors import HetformError
+from hetform.model import Formation
 from hetform.spec import load_spec_text
 
 
@@ -154,3 +156,48 @@ def write_text_atomic(
             pass
         raise
     return out
+
+
+def _num(x: float) -> str:
+    """A float both YAML 1.1 and 1.2 read as the same number (12 significant digits)."""
+    return _yaml_float(f"{float(x):.12g}")
+
+
+def formation_yaml(formation: Formation, *, comment: str = "") -> str:
+    """A format-1 spec of ``formation``: every constraint explicit, positions, gains, merge.
+
+    The inverse of :func:`hetform.spec.load_spec_text` up to 12 significant digits (a test
+    re-loads it and compares).
+    """
+    ids = formation.ids
+    out: list[str] = []
+    for line in comment.splitlines():
+        out.append(f"# {line}".rstrip())
+    out += ["hetform: 1", f"name: {formation.name}"]
+    if formation.description:
+        out.append(f"description: {json.dumps(formation.description)}")
+    out.append("agents:")
+    for a in formation.agents:
+        pos = (
+            ""
+            if a.position is None
+            else (f", position: [{_num(a.position[0])}, {_num(a.position[1])}]")
+        )
+        out.append(f"  {json.dumps(a.id)}: {{sensing: {a.sensing}{pos}}}")
+    out.append("edges:")
+    for e in formation.edges:
+        if e.kind == "distance":
+            assert e.distance is not None
+            value = f"distance: {_num(e.distance)}"
+        else:
+            assert e.bearing is not None
+            value = f"bearing: [{_num(e.bearing[0])}, {_num(e.bearing[1])}]"
+        gain = "" if e.gain is None else f", gain: {_num(e.gain)}"
+        out.append(
+            f"  - {{from: {json.dumps(ids[e.tail])}, to: {json.dumps(ids[e.head])}, {value}{gain}}}"
+        )
+    if formation.merge is not None:
+        out.append("merge:")
+        for step in formation.merge:
+            out.append("  - [" + ", ".join(json.dumps(ids[i]) for i in step) + "]")
+    return "\n".join(out) + "\n"
