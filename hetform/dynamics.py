@@ -45,7 +45,8 @@ import scipy.linalg
 import scipy.sparse
 
 from hetform.errors import HetformWarning
-from hetform.model import BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
+from hetform.model import DISTANCE, Formation
+from hetform.rigidity import trivial_basis
 
 __all__ = [
     "Certificate",
@@ -84,9 +85,6 @@ LYAP_RTOL = 1e-10
 RESIDUAL_RTOL = 1e-8
 #: Certificate re-check: ``|P - P^T|_F <= SYMMETRY_RTOL * |P|_F`` for the solver's raw output.
 SYMMETRY_RTOL = 1e-8
-#: A trivial-motion generator whose norm is below ``TRIVIAL_RTOL * sqrt(n) * diameter``
-#: is dropped (e.g. the rotation of a target whose agents all coincide).
-TRIVIAL_RTOL = 1e-12
 #: Largest ``2n`` analysed densely without a warning.
 DENSE_LIMIT = 2000
 #: How many slowest modes :func:`stability` describes.
@@ -644,27 +642,7 @@ def trivial_motions(formation: Formation, target: np.ndarray | Sequence) -> np.n
     if n == 0:
         raise ValueError("a formation with no agents has no trivial motions")
     p = _as_positions(formation, target, "target")
-    cols = []
-    tx = np.zeros((n, 2))
-    tx[:, 0] = 1.0
-    ty = np.zeros((n, 2))
-    ty[:, 1] = 1.0
-    cols += [tx.ravel(), ty.ravel()]
-    c = p - p.mean(axis=0)
-    scale = max(float(np.abs(p).max()), 1.0) * np.sqrt(n)
-    cls = formation.formation_class
-    if cls == DISTANCE_ONLY:
-        rot = np.column_stack([-c[:, 1], c[:, 0]]).ravel()
-        if np.linalg.norm(rot) > TRIVIAL_RTOL * scale:
-            cols.append(rot)
-    elif cls == BEARING_ONLY:
-        sca = c.ravel()
-        if np.linalg.norm(sca) > TRIVIAL_RTOL * scale:
-            cols.append(sca)
-    # The generators are mutually orthogonal already; QR only normalizes (and
-    # guards against rounding).
-    T, _ = np.linalg.qr(np.column_stack(cols))
-    return T
+    return trivial_basis(p, formation.formation_class)
 
 
 def reduced_matrix(

@@ -15,6 +15,7 @@ from hetform import __version__
 from hetform.check import STATUS_CERTIFIED, STATUS_FAILED, FileReport, GainsReport
 from hetform.model import Finding
 from hetform.structure import CASE_DESCRIPTIONS
+from hetform.synthesis import format_intervals
 
 _STATUS_STYLE = {STATUS_CERTIFIED: "bold green", STATUS_FAILED: "bold red", "error": "bold red"}
 _SEV_STYLE = {"error": "red", "warning": "yellow", "info": "cyan"}
@@ -160,18 +161,6 @@ def _g(x: float | None, none: str = "-") -> str:
     return none if x is None else f"{x:.4g}"
 
 
-def _ivs(ivs: Sequence[object], lo: float, hi: float) -> str:
-    """Intervals as text; an end at the search range's edge is shown as <=lo / >=hi."""
-    if not ivs:
-        return "none"
-    parts = []
-    for iv in ivs:
-        low = f"<={lo:g}" if iv.low is None else f"{iv.low:.4g}"  # type: ignore[attr-defined]
-        high = f">={hi:g}" if iv.high is None else f"{iv.high:.4g}"  # type: ignore[attr-defined]
-        parts.append(f"({low}, {high})")
-    return " U ".join(parts)
-
-
 def _kstar(s: object) -> str:
     st = s.min_gain_status  # type: ignore[attr-defined]
     if st == "zero":
@@ -189,7 +178,7 @@ def _paper(s: object, lo: float, hi: float) -> str:
     p = s.paper  # type: ignore[attr-defined]
     if not p.applicable:
         return "n/a"
-    return "certifies " + _ivs(p.intervals, lo, hi)
+    return "certifies " + format_intervals(p.intervals, lo, hi)
 
 
 def gains_rows(g: GainsReport) -> list[list[str]]:
@@ -206,7 +195,7 @@ def gains_rows(g: GainsReport) -> list[list[str]]:
                 s.case,
                 ", ".join(f.edge_key(f.edges[k]) for k in s.edges),
                 _kstar(s),
-                _ivs(s.stabilizing_intervals, lo, hi),
+                format_intervals(s.stabilizing_intervals, lo, hi),
                 _paper(s, lo, hi),
                 _g(s.paper.quoted),
                 f"{_g(s.gain)} ({s.gain_source})",
@@ -302,8 +291,8 @@ def _final_text(g: GainsReport, console: Console) -> None:
             t.add_row(
                 ", ".join(f.edge_key(f.edges[k]) for k in mg.edges),
                 _g(mg.value),
-                _ivs([mg.final], lo, hi),
-                "-" if mg.at_step is None else _ivs([mg.at_step], lo, hi),
+                format_intervals([mg.final], lo, hi),
+                "-" if mg.at_step is None else format_intervals([mg.at_step], lo, hi),
                 "narrower than at its step: a later step closed a cycle through it"
                 if mg.critical_later
                 else "",
@@ -410,8 +399,8 @@ def gains_markdown(g: GainsReport) -> str:
             out.append(
                 "| "
                 + ", ".join(f.edge_key(f.edges[k]) for k in mg.edges)
-                + f" | {_g(mg.value)} | {_ivs([mg.final], lo, hi)} | "
-                + ("-" if mg.at_step is None else _ivs([mg.at_step], lo, hi))
+                + f" | {_g(mg.value)} | {format_intervals([mg.final], lo, hi)} | "
+                + ("-" if mg.at_step is None else format_intervals([mg.at_step], lo, hi))
                 + " | "
                 + ("**critical later**" if mg.critical_later else "")
                 + " |"

@@ -59,6 +59,7 @@ __all__ = [
     "infinitesimal_rigidity",
     "local_degeneracies",
     "rigidity_matrix",
+    "trivial_basis",
     "trivial_motions",
 ]
 
@@ -213,16 +214,25 @@ def trivial_motions(formation: Formation, positions: np.ndarray | None = None) -
     >>> T.shape, bool(np.allclose(rigidity_matrix(f) @ T, 0))
     ((4, 3), True)
     """
-    p = _positions(formation, positions)
-    n = formation.n
+    return trivial_basis(_positions(formation, positions), formation.formation_class)
+
+
+def trivial_basis(p: np.ndarray, formation_class: str) -> np.ndarray:
+    """Orthonormal basis (``2n x t``) of a class's trivial motions at positions ``p`` (n x 2).
+
+    The one place the trivial motions are built (:func:`trivial_motions`,
+    :func:`hetform.dynamics.trivial_motions` and the synthesis' sink blocks use it).
+    """
+    n = len(p)
+    if n == 0:
+        return np.zeros((0, 0))
     cols = [np.tile([1.0, 0.0], n), np.tile([0.0, 1.0], n)]
-    c = p - p.mean(axis=0) if n else p
-    cls = formation.formation_class
-    if cls == DISTANCE_ONLY:
+    c = p - p.mean(axis=0)
+    if formation_class == DISTANCE_ONLY:
         cols.append((c @ _J.T).ravel())
-    elif cls == BEARING_ONLY:
+    elif formation_class == BEARING_ONLY:
         cols.append(c.ravel())
-    return _orthonormal_columns(np.column_stack(cols) if n else np.zeros((0, 0)), 1e-12)
+    return _orthonormal_columns(np.column_stack(cols), 1e-12)
 
 
 # --------------------------------------------------------------------------- results

@@ -55,6 +55,7 @@ from hetform.model import (
     Formation,
     classify_edges,
 )
+from hetform.rigidity import trivial_basis
 from hetform.structure import MergeResult, MergeStep
 
 #: Default gain search range ``[lo, hi]`` (spec ``design.gain_range`` or ``--gain-range`` override).
@@ -354,17 +355,10 @@ class _System:
 
     @staticmethod
     def _complement(p: np.ndarray, cls: str) -> np.ndarray:
-        n = len(p)
-        cols = [np.tile([1.0, 0.0], n), np.tile([0.0, 1.0], n)]
-        c = p - p.mean(axis=0)
-        if cls == DISTANCE_ONLY:
-            cols.append(np.column_stack([-c[:, 1], c[:, 0]]).ravel())
-        elif cls == BEARING_ONLY:
-            cols.append(c.ravel())
-        T = np.column_stack(cols)
-        t = np.linalg.matrix_rank(T)
+        """Orthonormal basis of the complement of the trivial motions at ``p``."""
+        T = trivial_basis(p, cls)
         full, _ = np.linalg.qr(T, mode="complete")
-        return full[:, t:]
+        return full[:, T.shape[1] :]
 
     @property
     def size(self) -> int:
@@ -950,7 +944,7 @@ def synthesize(
                         f"{label}: the spec's gains give decay rate {-sysm.alpha(gk):.4g}, below the "
                         f"required {min_rate:g}; gains of {formation.edge_key(formation.edges[new[0]])}"
                         f" (others scaled with it) that reach it: "
-                        f"{_fmt_intervals(rate_intervals, lo, hi)}",
+                        f"{format_intervals(rate_intervals, lo, hi)}",
                     )
                 )
             if not any(iv.contains(gk) for iv in intervals):
@@ -961,7 +955,7 @@ def synthesize(
                         f"{label}: the spec's gains {_gain_list(formation, new, gains)} do not "
                         f"stabilize the merged formation (spectral abscissa {sysm.alpha(gk):.4g}); "
                         f"stabilizing values of {formation.edge_key(formation.edges[new[0]])} "
-                        f"(others scaled with it): {_fmt_intervals(intervals, lo, hi)}",
+                        f"(others scaled with it): {format_intervals(intervals, lo, hi)}",
                     )
                 )
         a_chosen = certified = None
@@ -1092,8 +1086,8 @@ def synthesize(
                         "gains-critical-later",
                         "warning",
                         f"{names}: gain {mg.value:.4g} is inside its own step's stabilizing range "
-                        f"{_fmt_intervals([mg.at_step] if mg.at_step else [], lo, hi)}, but in the final "
-                        f"formation only {_fmt_intervals([mg.final], lo, hi)} keeps it stable: a later step "
+                        f"{format_intervals([mg.at_step] if mg.at_step else [], lo, hi)}, but in the final "
+                        f"formation only {format_intervals([mg.final], lo, hi)} keeps it stable: a later step "
                         "closed a cycle through it",
                     )
                 )
@@ -1147,7 +1141,7 @@ def _gain_list(formation: Formation, edges: Sequence[int], gains: Sequence[float
     return ", ".join(f"{formation.edge_key(formation.edges[k])}={gains[k]:g}" for k in edges)
 
 
-def _fmt_intervals(ivs: Sequence[Interval], lo: float, hi: float) -> str:
+def format_intervals(ivs: Sequence[Interval], lo: float, hi: float) -> str:
     """Intervals as text; an end at the edge of the search range shows as <=lo or >=hi."""
     if not ivs:
         return "none"
