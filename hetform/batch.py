@@ -5,11 +5,14 @@ Library side of ``hetform check``'s inputs: directories are searched for
 checked with :func:`hetform.check.check_text` after decoding exactly as
 :func:`hetform.spec.load_spec` does, and the configuration
 (:func:`hetform.config.apply_config`) is applied.  Problems with the inputs
-themselves (a missing path, an unreadable file) raise :class:`UsageError`.
+themselves (a path that names nothing) raise :class:`UsageError`; a file that exists
+but cannot be read (no permission, a symbolic-link loop, a broken link) is reported
+as a ``spec-unreadable`` finding and the other files are still checked.
 """
 
 from __future__ import annotations
 
+import errno
 import glob
 import os
 from collections.abc import Callable
@@ -20,6 +23,7 @@ from hetform import _yaml
 from hetform.check import STATUS_ERROR, FileReport, check_text
 from hetform.config import Config, apply_config
 from hetform.errors import UsageError
+from hetform.model import Finding
 
 
 def collect_paths(paths: list[Path]) -> list[Path]:
@@ -27,15 +31,41 @@ def collect_paths(paths: list[Path]) -> list[Path]:
     out: list[Path] = []
     for p in paths:
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*") if q.suffix in (".yaml", ".yml") and q.is_file())
+            found = sorted(
+                q
+                for q in p.rglob("*")
+                if q.suffix in (".yaml", ".yml") and (q.is_file() or _dangling(q))
+            )
             out.extend(found)
-        elif p.exists():
+        elif p.exists() or _dangling(p):
             out.append(p)
         else:
             raise UsageError(f"{p}: no such file or directory")
     if not out:
         raise UsageError("no spec files matched (looked for *.yaml and *.yml)")
     return out
+
+
+def _dangling(p: Path) -> bool:
+    """True for a symbolic link that leads nowhere (broken, or a loop): a file that cannot be read."""
+    return p.is_symlink() and not p.exists()
+
+
+def unreadable_reason(path: str, exc: OSError) -> str:
+    """Why ``path`` cannot be read, in words, with what to do about it."""
+    if exc.errno == errno.ELOOP:
+        return (
+            "it is a symbolic-link loop (too many levels of symbolic links); point the link "
+            "at a spec file or remove it"
+        )
+    if exc.errno == errno.ENOENT and os.path.islink(path):
+        return (
+            f"it is a broken symbolic link (to {os.readlink(path)!r}, which does not exist); "
+            "point the link at a spec file or remove it"
+        )
+    if exc.errno in (errno.EACCES, errno.EPERM):
+        return "permission denied; make the file readable (e.g. chmod a+r) or exclude it"
+    return f"{exc.strerror or exc}"
 
 
 _GLOB_CHARS = "*?["
@@ -75,16 +105,19 @@ def _check_bytes(data: bytes, name: str, config: Config) -> FileReport:
     return apply_config(check_text(text, name), text, config)
 
 
-def _check_file(src: str, config: Config) -> FileReport | str:
-    """One file's report, or the message of an OSError reading it (run in worker processes)."""
+def _check_file(src: str, config: Config) -> FileReport:
+    """One file's report; an OSError reading it is a ``spec-unreadable`` finding (run in workers)."""
     try:
         data = Path(src).read_bytes()
     except OSError as exc:
-        return f"{src}: cannot read: {exc.strerror or exc}"
+        finding = Finding(
+            "spec-unreadable", "error", f"cannot read the file: {unreadable_reason(src, exc)}"
+        )
+        return FileReport(path=src, status=STATUS_ERROR, findings=(finding,))
     return _check_bytes(data, src, config)
 
 
-def _check_files(files: list[str], config: Config, jobs: int) -> list[FileReport | str]:
+def _check_files(files: list[str], config: Config, jobs: int) -> list[FileReport]:
     """:func:`_check_file` of every file, in input order; ``jobs`` > 1: in that many processes."""
     jobs = min(jobs, len(files))
     if jobs <= 1:
@@ -107,7 +140,7 @@ def gather_sources(paths: list[Path]) -> list[Path | None]:
                 raise UsageError("- (standard input) is given twice")
             sources.append(None)
             continue
-        if not p.exists():
+        if not p.exists() and not _dangling(p):
             raise UsageError(f"{p}: no such file or directory")
         try:
             found = collect_paths([p])
@@ -128,13 +161,11 @@ def check_sources(
     stdin_name: str,
     read_stdin: Callable[[], bytes],
 ) -> list[FileReport]:
-    """Reports of every source, in order (files in ``jobs`` processes); UsageError if unreadable."""
+    """Reports of every source, in order (files in ``jobs`` processes)."""
     files = [str(src) for src in sources if src is not None]
     checked = iter(_check_files(files, config, jobs))
     reports: list[FileReport] = []
     for src in sources:
         rep = _check_bytes(read_stdin(), stdin_name, config) if src is None else next(checked)
-        if isinstance(rep, str):
-            raise UsageError(rep)
         reports.append(rep)
     return reports

@@ -23,6 +23,7 @@ See docs/spec.md, "CI formats and commands".
 
 from __future__ import annotations
 
+import difflib
 import os
 import re
 import tomllib
@@ -44,6 +45,7 @@ __all__ = [
     "apply_config",
     "find_config",
     "inline_ignores",
+    "unknown_inline_rules",
     "load_config",
     "parse_config",
 ]
@@ -60,11 +62,17 @@ class ConfigError(UsageError):
 
 @dataclass(frozen=True)
 class Config:
-    """Rules to drop (``ignore``) and rule -> severity overrides; ``path`` is the source file."""
+    """Rules to drop (``ignore``) and rule -> severity overrides; ``path`` is the source file.
+
+    ``known`` (when set) are the rule ids that exist: an inline ``ignore[...]`` comment
+    naming any other id is reported as an ``ignore-unknown-rule`` warning (a typo in an
+    ignore comment would otherwise silently ignore nothing).
+    """
 
     ignore: frozenset[str] = frozenset()
     severity: Mapping[str, str] = field(default_factory=dict)
     path: str | None = None
+    known: frozenset[str] | None = None
 
     @property
     def empty(self) -> bool:
@@ -189,6 +197,38 @@ def _rules(s: str) -> set[str]:
     return {r.strip() for r in s.split(",") if r.strip()}
 
 
+def unknown_inline_rules(text: str, known: Iterable[str]) -> list[Finding]:
+    """An ``ignore-unknown-rule`` warning, at its line and column, for every id in an inline
+    ``ignore[...]`` / ``ignore-file[...]`` comment of ``text`` that is not in ``known``."""
+    known_set = set(known)
+    out: list[Finding] = []
+    if "hetform:" not in text:
+        return out
+    for k, line in enumerate(text.splitlines(), start=1):
+        if "#" not in line:
+            continue
+        for m in _INLINE.finditer(line):
+            start = m.start(2)
+            for part in m.group(2).split(","):
+                rid = part.strip()
+                col = start + (len(part) - len(part.lstrip())) + 1
+                start += len(part) + 1
+                if rid and rid not in known_set:
+                    close = difflib.get_close_matches(rid, sorted(known_set), n=1, cutoff=0.75)
+                    hint = f"did you mean `{close[0]}`?" if close else "`hetform rules` lists them"
+                    out.append(
+                        Finding(
+                            "ignore-unknown-rule",
+                            "warning",
+                            f"`# hetform: ignore` names the unknown rule id {rid!r}, so it "
+                            f"ignores nothing; {hint}",
+                            k,
+                            col,
+                        )
+                    )
+    return out
+
+
 def inline_ignores(text: str) -> tuple[dict[int, set[str]], set[str]]:
     """``({line: rules ignored on it}, rules ignored in the whole file)`` from comments."""
     per_line: dict[int, set[str]] = {}
@@ -223,10 +263,11 @@ def apply_config(report: FileReport, text: str, config: Config | None) -> FileRe
     """
     config = config or EMPTY
     per_line, whole = inline_ignores(text)
-    if config.empty and not per_line and not whole:
+    unknown = unknown_inline_rules(text, config.known) if config.known is not None else []
+    if config.empty and not per_line and not whole and not unknown:
         return report
     kept: list[Finding] = []
-    for f in report.findings:
+    for f in (*report.findings, *unknown):
         if _protected(f):
             kept.append(f)
             continue

@@ -49,6 +49,8 @@ FORMAT_VERSION = 1
 
 #: Rule id -> one-line description of every finding the loader can report.
 SPEC_RULES: dict[str, str] = {
+    "spec-unreadable": "the file cannot be read (permission, symbolic-link loop, broken link)",
+    "ignore-unknown-rule": "a `# hetform: ignore[...]` comment names a rule id that does not exist",
     "spec-encoding": "the file is not UTF-8 text (UTF-16/32, bad bytes, NUL or control chars)",
     "spec-empty": "the file holds no YAML content",
     "yaml-syntax": "the YAML cannot be parsed (bad indentation, tabs, unclosed brackets, ...)",

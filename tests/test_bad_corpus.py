@@ -11,6 +11,8 @@ at run time in ``tmp_path``; only small files are committed.
 
 from __future__ import annotations
 
+import errno
+import json
 import os
 import time
 import warnings
@@ -418,6 +420,11 @@ def test_ten_thousand_duplicate_edges_on_few_agents(tmp_path):
 runner = CliRunner()
 
 
+def _flat(text: str) -> str:
+    """Output with the console's line wrapping undone."""
+    return " ".join(text.split())
+
+
 def _cli(*args):
     r = runner.invoke(app, [str(a) for a in args])
     assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
@@ -438,25 +445,65 @@ def test_cli_directory_without_yaml_exits_2(tmp_path):
     assert "no spec files matched" in r.output
 
 
-def test_cli_unreadable_file_exits_2(tmp_path):
+def test_cli_unreadable_file_is_a_finding(tmp_path):
     p = _write(tmp_path, "secret.yaml", BASE)
     p.chmod(0)
     try:
         if os.access(p, os.R_OK):
             pytest.skip("running as root: a mode-000 file is still readable")
         r = _cli("check", p)
-        assert r.exit_code == 2
-        assert "cannot read" in r.output
+        assert r.exit_code == 1
+        assert "cannot read the file: permission denied" in r.output
+        assert "[spec-unreadable]" in r.output
     finally:
         p.chmod(0o644)
 
 
-def test_cli_symlink_loop_exits_2(tmp_path):
+def test_unreadable_file_is_a_finding_even_as_root(tmp_path, monkeypatch):
+    # the permission case without relying on file modes (CI may run as root)
+    from pathlib import Path as _Path
+
+    from hetform import batch
+    from hetform.config import Config
+
+    p = _write(tmp_path, "secret.yaml", BASE)
+    real = _Path.read_bytes
+
+    def deny(self):
+        if self.name == "secret.yaml":
+            raise PermissionError(errno.EACCES, "Permission denied", str(self))
+        return real(self)
+
+    monkeypatch.setattr(_Path, "read_bytes", deny)
+    (rep,) = batch.check_sources([p], Config(), 1, "-", lambda: b"")
+    assert rep.status == "error"
+    (f,) = rep.findings
+    assert f.rule == "spec-unreadable" and f.severity == "error" and f.line is None
+    assert f.message == (
+        "cannot read the file: permission denied; make the file readable (e.g. chmod a+r) "
+        "or exclude it"
+    )
+
+
+def test_cli_symlink_loop_is_a_finding(tmp_path):
     a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
     a.symlink_to(b)
     b.symlink_to(a)
     r = _cli("check", a)
-    assert r.exit_code == 2
+    assert r.exit_code == 1
+    assert (
+        "cannot read the file: it is a symbolic-link loop (too many levels of symbolic "
+        "links); point the link at a spec file or remove it [spec-unreadable]"
+    ) in _flat(r.output)
+
+
+def test_cli_broken_symlink_is_a_finding(tmp_path):
+    a = tmp_path / "a.yaml"
+    a.symlink_to(tmp_path / "gone.yaml")
+    r = _cli("check", a)
+    assert r.exit_code == 1
+    assert "it is a broken symbolic link (to " in _flat(r.output)
+    assert "gone.yaml', which does not exist)" in _flat(r.output)
 
 
 def test_cli_directory_with_symlink_loops_does_not_hang(tmp_path):
@@ -465,10 +512,15 @@ def test_cli_directory_with_symlink_loops_does_not_hang(tmp_path):
     (tmp_path / "x.yaml").symlink_to(tmp_path / "y.yaml")
     (tmp_path / "y.yaml").symlink_to(tmp_path / "x.yaml")
     start = time.perf_counter()
-    r = _cli("check", tmp_path)
+    r = _cli("check", "--format", "json", tmp_path)
     assert time.perf_counter() - start < 10.0
-    assert r.exit_code in (0, 1, 2)
-    assert "ok.yaml" in r.output
+    assert r.exit_code == 1  # the loops are findings; ok.yaml is still checked
+    doc = json.loads(r.stdout)
+    by_name = {Path(f["path"]).name: f for f in doc["files"]}
+    assert set(by_name) == {"ok.yaml", "x.yaml", "y.yaml"}
+    assert by_name["ok.yaml"]["status"] == "certified"
+    for name in ("x.yaml", "y.yaml"):
+        assert [x["rule"] for x in by_name[name]["findings"]] == ["spec-unreadable"]
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # huge-distance.yaml overflows numpy

@@ -238,6 +238,35 @@ def test_inline_ignore_on_stdin(cwd):
     assert r.exit_code == 0, r.output
 
 
+def test_unknown_rule_in_inline_comment_is_a_located_warning(cwd):
+    spec = cwd / "np.yaml"
+    lines = NOT_PERSISTENT.read_text(encoding="utf-8").splitlines(keepends=True)
+    comment = " # hetform: ignore[persistance-inconsistent, persistence-inconsistent]"
+    lines[13] = lines[13].rstrip("\n") + comment + "\n"
+    spec.write_text("".join(lines), encoding="utf-8")
+    # column of the misspelt id, counted by hand from the line's text (1-based)
+    col = len(lines[13].rstrip("\n")) - len(comment) + comment.index("persistance") + 1
+    r = invoke("check", spec)
+    # the correct id still ignores its finding; the typo is a warning, so exit 0 ...
+    assert r.exit_code == 0, r.output
+    assert f"np.yaml:14:{col}: warning: `# hetform: ignore` names the unknown rule id " in r.stdout
+    assert "'persistance-inconsistent', so it ignores nothing; did you mean " in _flat(r.stdout)
+    assert "`persistence-inconsistent`? [ignore-unknown-rule]" in _flat(r.stdout)
+    # ... and --strict makes it fail
+    assert invoke("check", "--strict", spec).exit_code == 1
+
+
+def test_unknown_inline_rules_function():
+    from hetform.config import unknown_inline_rules
+
+    text = "a: 1  # hetform: ignore[leader-none,  nope]\n# hetform: ignore-file[zzz]\n"
+    got = [(f.rule, f.line, f.column) for f in unknown_inline_rules(text, ALL_RULES)]
+    # "nope" starts at column 39 and "zzz" at 24 (counted from the text above)
+    assert text.splitlines()[0].index("nope") + 1 == 39
+    assert got == [("ignore-unknown-rule", 1, 39), ("ignore-unknown-rule", 2, 24)]
+    assert unknown_inline_rules("a: 1  # hetform: ignore[leader-none]\n", ALL_RULES) == []
+
+
 def test_unknown_rule_in_config_exits_2(cwd):
     (cwd / ".hetform.toml").write_text('ignore = ["persistance-inconsistent"]\n')
     r = invoke("check", NOT_PERSISTENT)
