@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import os
 import sys
+from dataclasses import replace
 from enum import Enum
 from pathlib import Path
 
@@ -153,6 +154,7 @@ def check(
             if config_file is not None
             else find_config(Path.cwd(), ALL_RULES)
         )
+        config = replace(config, known=frozenset(ALL_RULES))  # inline ignore ids are checked
     except ConfigError as exc:
         _err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
