@@ -23,6 +23,7 @@ import functools
 import json
 import math
 import re
+from typing import BinaryIO
 
 import yaml
 from yaml import events as ev
@@ -36,6 +37,10 @@ except AttributeError:  # pragma: no cover - depends on how PyYAML was built
 
 #: Deepest nesting of mappings and sequences accepted; a spec needs 4.
 MAX_DEPTH = 64
+#: Largest spec accepted, in bytes (64 MiB; a 100,000-agent spec is about 25 MB).  Bigger
+#: files are refused with a ``spec-too-large`` finding before they are read whole, so a
+#: huge input cannot exhaust memory (loading costs about 8 bytes of memory per byte).
+MAX_FILE_BYTES = 64 * 2**20
 
 #: Characters YAML forbids in a stream (PyYAML's ``Reader.NON_PRINTABLE``).
 _NON_PRINTABLE = re.compile(
@@ -120,6 +125,22 @@ def _loc_at(text: str, index: int) -> Loc:
 
 
 # ------------------------------------------------------------------ decoding
+def read_limited(stream: BinaryIO) -> bytes | None:
+    """At most :data:`MAX_FILE_BYTES` of ``stream``; None when it holds more (nothing kept)."""
+    data = stream.read(MAX_FILE_BYTES + 1)
+    return None if len(data) > MAX_FILE_BYTES else data
+
+
+def too_large() -> Finding:
+    """The ``spec-too-large`` finding (the file is not read)."""
+    return _finding(
+        "spec-too-large",
+        f"the file is larger than {MAX_FILE_BYTES // 2**20} MiB, the largest spec hetform reads "
+        "(a 100,000-agent spec is about 25 MB); is it a spec? split it or remove the bulk",
+        None,
+    )
+
+
 def decode(data: bytes) -> tuple[str | None, Finding | None]:
     """UTF-8 text of ``data`` (BOM skipped), or None and a ``spec-encoding`` finding."""
     fix = "save the file as UTF-8"

@@ -95,8 +95,11 @@ def expand_globs(paths: list[Path]) -> list[Path]:
     return out
 
 
-def _check_bytes(data: bytes, name: str, config: Config) -> FileReport:
-    """:func:`hetform.check.check_path` on bytes already read, then :func:`apply_config`."""
+def _check_bytes(data: bytes | None, name: str, config: Config) -> FileReport:
+    """:func:`hetform.check.check_path` on bytes already read (None: too large), then
+    :func:`apply_config`."""
+    if data is None:
+        return FileReport(path=name, status=STATUS_ERROR, findings=(_yaml.too_large(),))
     text, problem = _yaml.decode(data)
     if text is None:
         return FileReport(
@@ -108,12 +111,15 @@ def _check_bytes(data: bytes, name: str, config: Config) -> FileReport:
 def _check_file(src: str, config: Config) -> FileReport:
     """One file's report; an OSError reading it is a ``spec-unreadable`` finding (run in workers)."""
     try:
-        data = Path(src).read_bytes()
+        with open(src, "rb") as fh:
+            data = _yaml.read_limited(fh)
     except OSError as exc:
         finding = Finding(
             "spec-unreadable", "error", f"cannot read the file: {unreadable_reason(src, exc)}"
         )
         return FileReport(path=src, status=STATUS_ERROR, findings=(finding,))
+    if data is None:
+        return FileReport(path=src, status=STATUS_ERROR, findings=(_yaml.too_large(),))
     return _check_bytes(data, src, config)
 
 
@@ -159,7 +165,7 @@ def check_sources(
     config: Config,
     jobs: int,
     stdin_name: str,
-    read_stdin: Callable[[], bytes],
+    read_stdin: Callable[[], bytes | None],
 ) -> list[FileReport]:
     """Reports of every source, in order (files in ``jobs`` processes)."""
     files = [str(src) for src in sources if src is not None]

@@ -36,7 +36,6 @@ import math
 import os
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 from . import _yaml
 from ._yaml import Map, Node, Scalar, Seq, Void, as_number, as_string, describe
@@ -51,6 +50,7 @@ FORMAT_VERSION = 1
 SPEC_RULES: dict[str, str] = {
     "spec-unreadable": "the file cannot be read (permission, symbolic-link loop, broken link)",
     "ignore-unknown-rule": "a `# hetform: ignore[...]` comment names a rule id that does not exist",
+    "spec-too-large": "the file is larger than the largest spec hetform reads (64 MiB)",
     "spec-encoding": "the file is not UTF-8 text (UTF-16/32, bad bytes, NUL or control chars)",
     "spec-empty": "the file holds no YAML content",
     "yaml-syntax": "the YAML cannot be parsed (bad indentation, tabs, unclosed brackets, ...)",
@@ -112,7 +112,8 @@ def load_spec(path: str | os.PathLike[str]) -> LoadResult:
     """Read and validate the spec file at ``path``.
 
     The bytes must be UTF-8 (a UTF-8 byte-order mark is skipped); UTF-16,
-    UTF-32, invalid UTF-8 and NUL bytes give a ``spec-encoding`` finding.
+    UTF-32, invalid UTF-8 and NUL bytes give a ``spec-encoding`` finding; a file
+    larger than ``MAX_FILE_BYTES`` (64 MiB) a ``spec-too-large`` finding.
 
     Raises
     ------
@@ -120,7 +121,10 @@ def load_spec(path: str | os.PathLike[str]) -> LoadResult:
         When the file cannot be read (missing, a directory, no permission).
     """
     name = os.fspath(path)
-    data = Path(name).read_bytes()
+    with open(name, "rb") as fh:
+        data = _yaml.read_limited(fh)
+    if data is None:
+        return LoadResult(str(name), None, (_yaml.too_large(),))
     text, problem = _yaml.decode(data)
     if text is None:
         return LoadResult(str(name), None, (problem,) if problem is not None else ())

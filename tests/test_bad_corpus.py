@@ -357,13 +357,48 @@ def test_deep_flow_mappings_inside_a_spec(tmp_path):
     assert [(f.rule, f.line, f.column) for f in report.findings] == [("yaml-depth", 3, 261)]
 
 
-# No size limit is documented (docs/spec.md only says loading is linear): these check
-# that big files neither hang nor crash, and record what happens.
+# The documented size limit is 64 MiB per file (docs/spec.md); below it there is no limit on
+# a scalar's or a line's length and loading is linear: these check that big files neither
+# hang nor crash, and record what happens.
 def test_fifty_megabyte_file(tmp_path):
     text = BASE + ("# " + "x" * 98 + "\n") * 500_000
     report, elapsed = _timed(_write(tmp_path, "big.yaml", text))
     assert elapsed < 10.0
     assert report.status in ANALYSED  # accepted: there is no size limit
+
+
+def test_file_over_the_size_limit_is_refused_unread(tmp_path):
+    from hetform import _yaml
+    from hetform.spec import load_spec
+
+    assert _yaml.MAX_FILE_BYTES == 64 * 2**20  # the limit docs/spec.md states
+    p = tmp_path / "huge.yaml"
+    with open(p, "wb") as fh:  # a sparse file: 1 byte over the limit, costs no disk
+        fh.truncate(_yaml.MAX_FILE_BYTES + 1)
+    expected = (
+        "the file is larger than 64 MiB, the largest spec hetform reads (a 100,000-agent spec "
+        "is about 25 MB); is it a spec? split it or remove the bulk"
+    )
+    loaded = load_spec(p)
+    assert [(f.rule, f.severity, f.line, f.message) for f in loaded.findings] == [
+        ("spec-too-large", "error", None, expected)
+    ]
+    r = _cli("check", p)
+    assert r.exit_code == 1 and "[spec-too-large]" in r.output
+    # exactly at the limit the file is read (and here fails as NUL bytes, not as too large)
+    with open(p, "r+b") as fh:
+        fh.truncate(_yaml.MAX_FILE_BYTES)
+    assert [f.rule for f in load_spec(p).findings] == ["spec-encoding"]
+
+
+def test_stdin_over_the_size_limit_is_refused(monkeypatch):
+    from hetform import _yaml
+
+    monkeypatch.setattr(_yaml, "MAX_FILE_BYTES", 100)
+    r = runner.invoke(app, ["check", "-"], input=BASE + "#" * 200 + "\n")
+    assert r.exit_code == 1 and "[spec-too-large]" in r.output
+    r = runner.invoke(app, ["check", "-"], input="hetform: 1\n")
+    assert "spec-too-large" not in r.output
 
 
 def test_ten_megabyte_scalar(tmp_path):
@@ -461,20 +496,15 @@ def test_cli_unreadable_file_is_a_finding(tmp_path):
 
 def test_unreadable_file_is_a_finding_even_as_root(tmp_path, monkeypatch):
     # the permission case without relying on file modes (CI may run as root)
-    from pathlib import Path as _Path
-
     from hetform import batch
     from hetform.config import Config
 
     p = _write(tmp_path, "secret.yaml", BASE)
-    real = _Path.read_bytes
 
-    def deny(self):
-        if self.name == "secret.yaml":
-            raise PermissionError(errno.EACCES, "Permission denied", str(self))
-        return real(self)
+    def deny(name, *args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", str(name))
 
-    monkeypatch.setattr(_Path, "read_bytes", deny)
+    monkeypatch.setattr(batch, "open", deny, raising=False)  # shadows the builtin in batch
     (rep,) = batch.check_sources([p], Config(), 1, "-", lambda: b"")
     assert rep.status == "error"
     (f,) = rep.findings

@@ -716,11 +716,12 @@ def test_rule_is_reported_at_its_node(text, rule, line, column, message):
 
 def test_every_rule_is_tested_and_described():
     # spec-encoding has its own tests above (it needs bytes or control characters);
-    # spec-unreadable (tests/test_bad_corpus.py) and ignore-unknown-rule
+    # spec-unreadable, spec-too-large (tests/test_bad_corpus.py) and ignore-unknown-rule
     # (tests/test_config.py) are not findings of the loader but of reading and configuring
     assert {c[2] for c in RULE_CASES} == set(SPEC_RULES) - {
         "spec-encoding",
         "spec-unreadable",
+        "spec-too-large",
         "ignore-unknown-rule",
     }
     assert all(isinstance(d, str) and d for d in SPEC_RULES.values())
