@@ -29,9 +29,10 @@ the Lyapunov solve are dense and cost O(n^3) time and O(n^2) memory.  Dense
 linear algebra is used for ``2n <= DENSE_LIMIT``; beyond that it still works
 but warns.  The Jacobian is block triangular over the strongly connected
 components of the sensing graph (agent ``i``'s row only involves ``i`` and the
-heads of its out-edges); a later step can exploit this by analysing the
-diagonal blocks separately (``jacobian(..., sparse=True)`` and
-:func:`edge_blocks` are the hooks for it).  That is not implemented yet.
+heads of its out-edges): :func:`block_stability` (``stability(...,
+structure="blocks")``, the default above :data:`BLOCK_AUTO_LIMIT` coordinates)
+analyses the diagonal blocks separately from the sparse Jacobian, O(sum of
+b_i^3) for blocks of b_i coordinates, with one re-checked certificate per block.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 import scipy.sparse
+import scipy.sparse.linalg
 
 from hetform.errors import HetformWarning
 from hetform.model import DISTANCE, Formation
@@ -57,6 +59,7 @@ __all__ = [
     "check_certificate",
     "edge_blocks",
     "jacobian",
+    "block_stability",
     "lyapunov_certificate",
     "reduced_matrix",
     "resolve_gains",
@@ -87,6 +90,12 @@ RESIDUAL_RTOL = 1e-8
 SYMMETRY_RTOL = 1e-8
 #: Largest ``2n`` analysed densely without a warning.
 DENSE_LIMIT = 2000
+#: ``stability(..., structure="auto")`` uses the block-triangular path above this many
+#: coordinates ``2n`` (the dense path below it).
+BLOCK_AUTO_LIMIT = 1000
+#: The block path also composes (and re-checks densely) one Lyapunov matrix of the whole
+#: block-triangular reduced matrix up to this many reduced coordinates.
+COMPOSE_LIMIT = 400
 #: How many slowest modes :func:`stability` describes.
 N_SLOWEST_MODES = 3
 #: An agent is listed in a mode's description when its displacement is at least
@@ -327,6 +336,15 @@ class Stability:
     equilibrium_residual: float
     reasons: tuple[str, ...] = ()
     tolerances: Mapping[str, float] = field(default_factory=dict)
+    #: ``dense`` (one certificate of the whole reduced matrix), ``blocks`` (a re-checked
+    #: certificate per diagonal block of the block-triangular reduced matrix; with
+    #: ``certificate`` not None also a composed one of the whole, re-checked).
+    evidence: str = "dense"
+    #: Block path: the diagonal blocks' certificates, in ``block_agents`` order.
+    block_certificates: tuple[Certificate, ...] = ()
+    #: Block path: the agents (indices) of each strongly connected component, upstream
+    #: first, the sink last.
+    block_agents: tuple[tuple[int, ...], ...] = ()
 
     def to_dict(self) -> dict[str, object]:
         """Plain-Python (JSON-ready) view; complex numbers become ``{"re", "im"}``."""
@@ -345,6 +363,18 @@ class Stability:
             "equilibrium_residual": _f(self.equilibrium_residual),
             "reasons": list(self.reasons),
             "tolerances": {k: _f(v) for k, v in self.tolerances.items()},
+            "evidence": self.evidence,
+            "blocks": [
+                {
+                    "agents": len(a),
+                    "certificate_valid": bool(c.valid),
+                    "min_eig_P": _f(c.min_eig_P),
+                    "max_eig_lyap": _f(c.max_eig_lyap),
+                    "margin": _f(c.margin),
+                }
+                for a, c in zip(self.block_agents, self.block_certificates)
+                if len(a) > 1 or not c.valid
+            ],
         }
 
 
@@ -666,8 +696,8 @@ def reduced_matrix(
     if n2 > DENSE_LIMIT:
         warnings.warn(
             f"dense O(n^3) analysis of a {n2}-dimensional system (DENSE_LIMIT={DENSE_LIMIT}); "
-            "the block-triangular (strongly connected component) decomposition is not "
-            "implemented yet",
+            "stability(..., structure='blocks') uses the block-triangular (strongly "
+            "connected component) decomposition instead",
             HetformWarning,
             stacklevel=2,
         )
@@ -931,9 +961,14 @@ def _modes(formation: Formation, red: ReducedSystem, w: np.ndarray, V: np.ndarra
     with the trivial motion that leaves the most agents at rest (least sum of
     per-agent displacements), so "mostly C" means C moves relative to the others.
     """
+    return _modes_full(formation, red.T, w, red.Q @ V[:, : 2 * count + 2], count)
+
+
+def _modes_full(formation: Formation, T: np.ndarray, w: np.ndarray, X: np.ndarray, count: int):
+    """:func:`_modes` from displacement vectors ``X`` (2n x k, column i for ``w[i]``)."""
     modes: list[Mode] = []
     ids = formation.ids
-    for idx in range(len(w)):
+    for idx in range(min(len(w), X.shape[1])):
         if len(modes) >= count:
             break
         lam = complex(w[idx])
@@ -941,7 +976,7 @@ def _modes(formation: Formation, red: ReducedSystem, w: np.ndarray, V: np.ndarra
             abs(m.eigenvalue - lam.conjugate()) <= 1e-9 * max(1, abs(lam)) for m in modes
         ):
             continue
-        x = _l1_representative(red.Q @ V[:, idx], red.T, formation.n).reshape(formation.n, 2)
+        x = _l1_representative(X[:, idx], T, formation.n).reshape(formation.n, 2)
         mag = np.sqrt((np.abs(x) ** 2).sum(axis=1))
         top = float(mag.max()) if mag.size else 0.0
         if top == 0:
@@ -982,6 +1017,7 @@ def stability(
     certify: bool = True,
     shift: float = 0.0,
     n_modes: int = N_SLOWEST_MODES,
+    structure: str = "auto",
 ) -> Stability:
     """Local exponential stability of the target shape, with eigenvalues and a checked certificate.
 
@@ -1006,6 +1042,11 @@ def stability(
         Decay-rate shift passed to :func:`lyapunov_certificate`.
     n_modes : int
         How many slowest modes to describe.
+    structure : {"auto", "dense", "blocks"}
+        ``dense``: the whole reduced matrix (eigenvalues, one Lyapunov certificate).
+        ``blocks``: the block-triangular path (:func:`block_stability`; falls back to
+        dense when the sensing digraph has several sinks, or the class is pure and the
+        sink is one agent).  ``auto``: blocks when ``2n > BLOCK_AUTO_LIMIT``.
 
     Returns
     -------
@@ -1034,6 +1075,22 @@ def stability(
     >>> s.certified, [round(z.real, 6) for z in s.eigenvalues]
     (True, [-2.0, -3.0])
     """
+    if structure not in ("auto", "dense", "blocks"):
+        raise ValueError(f"structure must be auto, dense or blocks, not {structure!r}")
+    if structure == "blocks" or (structure == "auto" and 2 * formation.n > BLOCK_AUTO_LIMIT):
+        out = block_stability(
+            formation,
+            target,
+            gains,
+            tol=tol,
+            equilibrium_rtol=equilibrium_rtol,
+            zero_rtol=zero_rtol,
+            certify=certify,
+            shift=shift,
+            n_modes=n_modes,
+        )
+        if out is not None:
+            return out
     red = reduced_matrix(formation, target, gains)
     ea = _edge_arrays(formation, gains, target)
     tgt = _as_positions(formation, target, "target")
@@ -1118,3 +1175,329 @@ def stability(
         reasons=tuple(reasons),
         tolerances=tolerances,
     )
+
+
+# ------------------------------------------------------- block-triangular path
+def _equilibrium_residual(formation: Formation, tgt: np.ndarray, gains, ea: _EdgeArrays) -> float:
+    u = velocity(formation, tgt, gains, tgt)
+    lengths = np.where(ea.is_dist, ea.dstar, ea.zstar)
+    vscale = float(np.max(np.abs(ea.gains) * lengths)) if formation.m else 0.0
+    umax = float(np.abs(u).max()) if u.size else 0.0
+    return umax / vscale if vscale > 0 else umax
+
+
+def _components(formation: Formation) -> tuple[list[list[int]], list[set[int]]]:
+    """SCCs of the sensing digraph in topological order (upstream first) and their successors."""
+    import scipy.sparse.csgraph
+
+    n = formation.n
+    tails = np.array([e.tail for e in formation.edges], dtype=int)
+    heads = np.array([e.head for e in formation.edges], dtype=int)
+    adj = scipy.sparse.coo_array((np.ones(len(tails)), (tails, heads)), shape=(n, n)).tocsr()
+    nc, lab = scipy.sparse.csgraph.connected_components(adj, directed=True, connection="strong")
+    succ: list[set[int]] = [set() for _ in range(nc)]
+    for t, h in zip(tails, heads):
+        if lab[t] != lab[h]:
+            succ[lab[t]].add(int(lab[h]))
+    indeg = [0] * nc
+    for c in range(nc):
+        for d in succ[c]:
+            indeg[d] += 1
+    order = [c for c in range(nc) if indeg[c] == 0]
+    i = 0
+    while i < len(order):
+        for d in sorted(succ[order[i]]):
+            indeg[d] -= 1
+            if indeg[d] == 0:
+                order.append(d)
+        i += 1
+    members: list[list[int]] = [[] for _ in range(nc)]
+    for a in range(n):
+        members[lab[a]].append(a)
+    pos = {c: j for j, c in enumerate(order)}
+    return [members[c] for c in order], [{pos[d] for d in succ[c]} for c in order]
+
+
+def _generators(p: np.ndarray, center: np.ndarray, formation_class: str) -> np.ndarray:
+    """Raw trivial-motion generators (2n x t) at positions ``p``, rotation/scaling about ``center``."""
+    n = len(p)
+    cols = [np.tile([1.0, 0.0], n), np.tile([0.0, 1.0], n)]
+    c = p - center
+    if formation_class == "distance-only":
+        cols.append(np.column_stack([-c[:, 1], c[:, 0]]).ravel())
+    elif formation_class == "bearing-only":
+        cols.append(c.ravel())
+    return np.column_stack(cols)
+
+
+def _coords(blocks: list[list[int]]) -> np.ndarray:
+    return np.array([2 * a + d for b in blocks for a in b for d in (0, 1)], dtype=int)
+
+
+def block_stability(
+    formation: Formation,
+    target: np.ndarray | Sequence,
+    gains: Sequence[float] | np.ndarray | None = None,
+    *,
+    tol: float = STABILITY_RTOL,
+    equilibrium_rtol: float = EQUILIBRIUM_RTOL,
+    zero_rtol: float = ZERO_EIG_RTOL,
+    certify: bool = True,
+    shift: float = 0.0,
+    n_modes: int = N_SLOWEST_MODES,
+) -> Stability | None:
+    """:func:`stability` over the strongly connected components: O(sum of block sizes cubed).
+
+    Agent ``i``'s rows of J involve only ``i`` and the agents it measures, so in an
+    order of the SCCs with the upstream ones first and the sink last, J is block
+    upper triangular.  With the sink's trivial part ``E x_S`` (the trivial motion
+    with the parameters of the orthogonal projection of ``x_S`` on the sink's
+    trivial motions, extended to every agent), the coordinates ``z_N = x_N - E_N x_S``
+    (every non-sink agent) and ``y_S = Q_S^T x_S`` are coordinates of the quotient by
+    the trivial motions, in which the reduced matrix is block upper triangular::
+
+        A~ = [[J_NN, J_NS Q_S - E_N J_SS Q_S], [0, Q_S^T J_SS Q_S]]
+
+    (``J E = 0`` at an equilibrium).  Its spectrum is the union of the diagonal
+    blocks' spectra: each non-sink component's ``J_ii`` and the reduced sink block.
+    Evidence: each diagonal block gets a Lyapunov certificate re-checked by
+    :func:`check_certificate`; a block upper triangular matrix whose diagonal blocks
+    are Hurwitz is Hurwitz, so this certifies the spectral verdict.  A block-diagonal
+    ``P`` is not a certificate of the triangular whole in general; up to
+    :data:`COMPOSE_LIMIT` reduced coordinates the function also composes
+    ``P = blockdiag(c_i P_i)`` with weights from the downstream end (each new
+    upstream block's ``c_i = mu / (2 |P_i A~_i,tail|^2)``, ``mu`` a lower bound of
+    ``lambda_min(-(A~^T P + P A~))`` of the blocks already composed) and re-checks it
+    on ``A~`` densely; it is reported as ``certificate`` only when it passes.
+
+    The stability threshold is ``tol * sqrt(|J|_1 |J|_inf)`` of the full (sparse)
+    Jacobian.  Returns None (use the dense path) when the sensing digraph has more
+    than one sink component, or the class is pure and the sink is a single agent.
+    """
+    n = formation.n
+    tgt = _as_positions(formation, target, "target")
+    cls = formation.formation_class
+    blocks, succ = _components(formation)
+    sinks = [i for i, sc in enumerate(succ) if not sc]
+    if n < 2 or len(sinks) != 1 or (cls != "heterogeneous" and len(blocks[-1]) == 1):
+        return None
+    ea = _edge_arrays(formation, gains, target)
+    reasons: list[str] = []
+    eq_res = _equilibrium_residual(formation, tgt, gains, ea)
+    if not eq_res <= equilibrium_rtol:
+        reasons.append(
+            f"the target is not an equilibrium of the closed loop (relative velocity "
+            f"{eq_res:.2e} > {equilibrium_rtol:g}): it does not satisfy the constraints"
+        )
+    J = scipy.sparse.csr_array(jacobian(formation, tgt, gains, sparse=True))
+    T = trivial_basis(tgt, cls)
+    inv = float(np.linalg.norm(J @ T))
+    normJ = float(scipy.sparse.linalg.norm(J)) if J.nnz else 0.0
+    if not inv <= zero_rtol * max(normJ, np.finfo(float).tiny) and normJ > 0:
+        reasons.append(
+            "trivial motions are not in the kernel of J "
+            f"(|J T| = {inv:.2e}, |J| = {normJ:.2e}): the reduction is invalid"
+        )
+    absJ = abs(J)
+    threshold = (
+        float(tol * np.sqrt(float(absJ.sum(axis=0).max()) * float(absJ.sum(axis=1).max())))
+        if J.nnz
+        else 0.0
+    )
+    S = blocks[-1]
+    cs = _coords([S])
+    TS = trivial_basis(tgt[S], cls)
+    full, _ = np.linalg.qr(TS, mode="complete")
+    QS = full[:, TS.shape[1] :]
+    diag: list[np.ndarray] = []
+    for b in blocks[:-1]:
+        c = _coords([b])
+        diag.append(J[c][:, c].toarray())
+    JSS = J[cs][:, cs].toarray()
+    diag.append(QS.T @ JSS @ QS)
+    eig: list[tuple[np.ndarray, np.ndarray]] = [np.linalg.eig(A) for A in diag]
+    w_all = np.concatenate([w for w, _ in eig]) if eig else np.zeros(0, complex)
+    order = _sort_eigs(w_all)
+    w_sorted = w_all[order]
+    abscissa = float(w_sorted.real.max()) if w_sorted.size else float("-inf")
+    spectral_ok = abscissa < -threshold
+    if not spectral_ok:
+        if abscissa <= threshold:
+            reasons.append(
+                f"a nontrivial eigenvalue has real part {abscissa:.3e}, numerically zero "
+                f"(|Re| <= {threshold:.3e}): the formation is not rigid (an uncontrolled "
+                "motion) or only marginally stable"
+            )
+        else:
+            reasons.append(
+                f"an eigenvalue has positive real part (spectral abscissa {abscissa:.4g}): unstable"
+            )
+    stable = spectral_ok and not reasons
+    certs: tuple[Certificate, ...] = ()
+    cert: Certificate | None = None
+    if stable and certify:
+        certs = tuple(lyapunov_certificate(A, shift=shift) for A in diag)
+        bad = [i for i, c in enumerate(certs) if not c.valid]
+        for i in bad[:3]:
+            names = ", ".join(formation.agents[a].id for a in blocks[i][:5])
+            reasons.extend(
+                f"certificate re-check of the block of {names}: {r}" for r in certs[i].check.reasons
+            )
+        if not bad and sum(A.shape[0] for A in diag) <= COMPOSE_LIMIT:
+            cert = _compose(formation, tgt, J, blocks, QS, TS, diag, certs, cls)
+    elif stable and not certify:
+        reasons.append("no certificate requested")
+    certified = bool(stable and certs and all(c.valid for c in certs))
+    modes = _block_modes(formation, J, T, blocks, QS, TS, eig, w_all, order, n_modes, tgt, cls)
+    tolerances = {
+        "tol": float(tol),
+        "equilibrium_rtol": float(equilibrium_rtol),
+        "zero_rtol": float(zero_rtol),
+        "pd_rtol": PD_RTOL,
+        "lyap_rtol": LYAP_RTOL,
+        "residual_rtol": RESIDUAL_RTOL,
+        "symmetry_rtol": SYMMETRY_RTOL,
+    }
+    return Stability(
+        spectral_abscissa=abscissa,
+        rate=-abscissa,
+        stable=bool(stable),
+        eigenvalues=tuple(complex(z) for z in w_sorted),
+        slowest_modes=modes,
+        trivial_dim=T.shape[1],
+        zero_eigs_check=inv,
+        certificate=cert,
+        certified=certified,
+        tol=float(tol),
+        threshold=threshold,
+        equilibrium_residual=float(eq_res),
+        reasons=tuple(reasons),
+        tolerances=tolerances,
+        evidence="blocks",
+        block_certificates=certs,
+        block_agents=tuple(tuple(b) for b in blocks),
+    )
+
+
+def _triangular(
+    J: scipy.sparse.csr_array,
+    tgt: np.ndarray,
+    blocks: list[list[int]],
+    QS: np.ndarray,
+    TS: np.ndarray,
+    cls: str,
+) -> np.ndarray:
+    """The block upper triangular reduced matrix ``A~`` (dense) of :func:`block_stability`."""
+    S = blocks[-1]
+    cn, cs = _coords(blocks[:-1]), _coords([S])
+    center = tgt[S].mean(axis=0)
+    GS = _generators(tgt[S], center, cls)
+    GN = _generators(tgt[[a for b in blocks[:-1] for a in b]], center, cls)
+    EN = GN @ np.linalg.pinv(GS)
+    JSS = J[cs][:, cs].toarray()
+    top = np.hstack([J[cn][:, cn].toarray(), J[cn][:, cs].toarray() @ QS - EN @ JSS @ QS])
+    bottom = np.hstack([np.zeros((QS.shape[1], len(cn))), QS.T @ JSS @ QS])
+    return np.vstack([top, bottom])
+
+
+def _compose(
+    formation: Formation,
+    tgt: np.ndarray,
+    J: scipy.sparse.csr_array,
+    blocks: list[list[int]],
+    QS: np.ndarray,
+    TS: np.ndarray,
+    diag: list[np.ndarray],
+    certs: tuple[Certificate, ...],
+    cls: str,
+) -> Certificate | None:
+    """``P = blockdiag(c_i P_i)`` for the triangular ``A~``, re-checked; None if it fails."""
+    At = _triangular(J, tgt, blocks, QS, TS, cls)
+    sizes = [A.shape[0] for A in diag]
+    starts = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+    c = np.ones(len(diag))
+    # lambda_min(-L) of the last block alone: -L_BB = Q_B + 2 shift P_B >= I (Q = I)
+    mu = 1.0
+    for i in range(len(diag) - 2, -1, -1):
+        a, b = starts[i], starts[i + 1]
+        beta = float(np.linalg.norm(certs[i].P @ At[a:b, b:], 2))
+        ci = mu if beta == 0 else mu / (2.0 * beta**2)
+        c[i] = ci
+        mu = 0.5 * ((ci + mu) - np.sqrt((ci - mu) ** 2 + 4.0 * ci**2 * beta**2))
+        if not mu > 0:
+            return None
+    P = np.zeros_like(At)
+    for i, cert in enumerate(certs):
+        a, b = starts[i], starts[i + 1]
+        P[a:b, a:b] = c[i] * cert.P
+    chk = check_certificate(At, P)
+    if not chk.ok:
+        return None
+    L = At.T @ P + P @ At
+    margin = -0.5 * float(scipy.linalg.eigh(0.5 * (L + L.T), P, eigvals_only=True)[-1])
+    return Certificate(
+        P,
+        chk.min_eig_P,
+        chk.max_eig_lyap,
+        margin,
+        "blockdiag(c_i P_i) of the SCC blocks' certificates, in the block-triangular "
+        "coordinates (z_N, y_S); re-checked on the whole",
+        0.0,
+        chk,
+    )
+
+
+def _block_modes(
+    formation: Formation,
+    J: scipy.sparse.csr_array,
+    T: np.ndarray,
+    blocks: list[list[int]],
+    QS: np.ndarray,
+    TS: np.ndarray,
+    eig: list[tuple[np.ndarray, np.ndarray]],
+    w_all: np.ndarray,
+    order: np.ndarray,
+    count: int,
+    tgt: np.ndarray,
+    cls: str,
+) -> tuple[Mode, ...]:
+    """The slowest modes as displacements of every agent (eigenvectors of the triangular J).
+
+    For an eigenvalue of block ``i`` the eigenvector of J is zero downstream of ``i``,
+    the block's own eigenvector on ``i`` (``Q_S v`` for the sink) and, upstream, the
+    solution of ``(lambda I - J_UU) x_U = J_Ui x_i`` (sparse).
+    """
+    import scipy.sparse.linalg
+
+    n = formation.n
+    owner = np.concatenate([np.full(len(w), i) for i, (w, _) in enumerate(eig)])
+    local = np.concatenate([np.arange(len(w)) for w, _ in eig])
+    ws: list[complex] = []
+    X: list[np.ndarray] = []
+    for idx in order[: 2 * count + 2]:
+        i, j = int(owner[idx]), int(local[idx])
+        lam = complex(w_all[idx])
+        v = eig[i][1][:, j]
+        if i == len(blocks) - 1:
+            # the eigenvector of J_SS: Q_S v plus the trivial part T_S g, g = T_S^T J_SS Q_S v / lam
+            cs = _coords([blocks[i]])
+            JQv = J[cs][:, cs] @ (QS @ v)
+            v = QS @ v + (TS @ (TS.T @ JQv)) / lam if lam != 0 else QS @ v
+        x = np.zeros(2 * n, complex)
+        ci = _coords([blocks[i]])
+        x[ci] = v
+        up = _coords(blocks[:i])
+        if up.size:
+            Juu = J[up][:, up].astype(complex)
+            rhs = J[up][:, ci] @ v
+            M = (lam * scipy.sparse.identity(up.size, format="csc") - Juu).tocsc()
+            try:
+                x[up] = scipy.sparse.linalg.spsolve(M, rhs)
+            except RuntimeError:  # singular: lambda also an eigenvalue upstream
+                continue
+        ws.append(lam)
+        X.append(x)
+    if not X:
+        return ()
+    Xm = np.column_stack(X)
+    return _modes_full(formation, T, np.array(ws), Xm, count)

@@ -46,6 +46,7 @@ ANALYSIS_RULES: dict[str, str] = {
     "rigidity-degenerate": "the graph is rigid but the target shape is a degenerate position",
     "rigidity-near-degenerate": "the target shape is close to degenerate (a slow, soft mode)",
     "rigidity-redundant": "some edges are implied by the others (redundant constraints)",
+    "rigidity-shape-unchecked": "the rank at the target shape was not computed (too large)",
     "persistence-inconsistent": "an agent keeps more than two constraints: not persistent",
     "persistence-undecided": "persistence could not be decided for this formation",
     "leader-none": "no leader / co-leader structure",
@@ -62,6 +63,7 @@ ANALYSIS_RULES: dict[str, str] = {
     "gains-critical-later": "a later step narrows an earlier gain's stable range",
     "gains-no-margins": "no gain margins: the final formation is not stable at these gains",
     "gains-no-analysis": "gains need a rigid formation, a realization and a valid merge order",
+    "gains-margins-skipped": "per-edge gain margins were not computed for edges in a very large block",
 }
 
 #: Every rule id hetform can report, with its description (spec rules first).

@@ -13,7 +13,11 @@ every interconnection admits a stabilizing gain, so a failing placement is
 redrawn, and after :data:`TRIES` failures the agent joins unilaterally, which
 is always stable.  Deterministic per seed.
 
-Complexity: O(n) expected (a bounded number of placement tries per agent).
+Complexity: O(n) expected without ``certify`` (a bounded number of placement
+tries per agent).  With it, a unilateral step costs O(1) (the joining agent's
+own component) and each interconnection try one dense eigenvalue computation of
+the component it merges into, O(b^3): for these formations the sink, which
+grows with every interconnection step (O(n^4) overall in the worst case).
 """
 
 from __future__ import annotations
@@ -153,47 +157,103 @@ def _place(
     return a, b, p
 
 
+class _Edge:
+    __slots__ = ("tail", "head", "kind")
+
+    def __init__(self, tail: int, head: int, kind: str) -> None:
+        self.tail, self.head, self.kind = tail, head, kind
+
+
+class _Growing:
+    """The part of a formation :class:`hetform.synthesis._Structure` needs, growing."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.edges: list[_Edge] = []
+
+
 class _StepChecker:
-    """Incremental stability check of a formation grown one agent at a time."""
+    """Incremental stability check of a formation grown one agent at a time.
+
+    Keeps the strongly connected components of the sensing digraph
+    (:class:`hetform.synthesis._Structure`) and each component's spectral
+    abscissa; a step re-analyses only the component it changes (the joining
+    agent's own 2x2 block for a unilateral step; the merged component for an
+    interconnection), with the same code as ``hetform gains``.
+    """
 
     def __init__(self, n: int, sensing: Sequence[str], gain: float) -> None:
+        from hetform.synthesis import _Structure
+
         self.sensing = sensing
         self.gain = gain
-        self.edges: list[tuple[int, int]] = []
+        self.form = _Growing(n)
+        self.struct = _Structure(self.form)  # type: ignore[arg-type]
+        self.unit: list[np.ndarray] = []
+        self.fixed: dict[int, float] = {}
         self.cache: dict[frozenset[int], tuple[float, bool]] = {}
+        self._accepted: tuple | None = None  # type: ignore[type-arg]  # the last passing trial
 
-    def _formation(self, pos: np.ndarray, edges: list[tuple[int, int]]) -> Formation:
-        agents = [
-            (f"R{i + 1}", self.sensing[i], (float(p[0]), float(p[1]))) for i, p in enumerate(pos)
-        ]
-        return make_formation(
-            agents, [(f"R{a + 1}", f"R{b + 1}", None, self.gain) for a, b in edges]
-        )
+    def _push(self, pos: np.ndarray, a: int, b: int, st) -> int:  # type: ignore[no-untyped-def]
+        kind = self.sensing[a]
+        self.form.edges.append(_Edge(a, b, kind))
+        z = pos[b] - pos[a]
+        g = z / math.hypot(*z)
+        gg = np.outer(g, g)
+        self.unit.append(gg if kind == DISTANCE else np.eye(2) - gg)
+        k = len(self.form.edges) - 1
+        st.register(k)
+        return k
 
-    def _system(
-        self,
-        pos: np.ndarray,
-        edges: list[tuple[int, int]],
-        new: list[int],
-        cache: dict[frozenset[int], tuple[float, bool]],
-    ):  # type: ignore[no-untyped-def]
-        from hetform.dynamics import edge_blocks
+    def _pop(self, count: int) -> None:
+        for _ in range(count):
+            self.form.edges.pop()
+            self.unit.pop()
+
+    def _evaluate(self, pos: np.ndarray, new_edges: list[tuple[int, int]], new: list[int], st):  # type: ignore[no-untyped-def]
         from hetform.synthesis import _System
 
-        f = self._formation(pos, edges)
-        unit = edge_blocks(f, pos, np.ones(f.m))
-        dirty = frozenset(new) | {a for a, _ in edges[-2:]}
-        fixed = {k: self.gain for k in range(f.m)}
-        return _System(f, pos, list(range(f.n)), fixed, {}, unit, cache, dirty)
+        ks = [self._push(pos, a, b, st) for a, b in new_edges]
+        st.add(new)
+        fixed = dict(self.fixed)
+        fixed.update({k: self.gain for k in ks})
+        dirty = frozenset(new) | {a for a, _ in new_edges}
+        cache = dict(self.cache)
+        form: Formation = self.form  # type: ignore[assignment]  # duck-typed: n, edges
+        unit: np.ndarray = self.unit  # type: ignore[assignment]  # indexed by edge only
+        sysm = _System(form, pos, [], fixed, {}, unit, cache, dirty, structure=st)
+        return sysm, ks, fixed, cache
 
     def stable_with(self, pos: np.ndarray, new_edges: list[tuple[int, int]], v: int) -> bool:
-        trial = dict(self.cache)
-        sysm = self._system(pos, self.edges + new_edges, [v], trial)
-        return bool(sysm.alpha_const < 0 and sysm.n_sinks == 1)
+        st = self.struct.copy()
+        sysm, ks, fixed, cache = self._evaluate(pos, new_edges, [v], st)
+        ok = bool(sysm.alpha_const < 0 and sysm.n_sinks == 1)
+        self._pop(len(ks))
+        if ok:
+            self._accepted = (pos.copy(), list(new_edges), v, st, fixed, cache)
+        return ok
 
     def add(self, pos: np.ndarray, new_edges: list[tuple[int, int]], new: list[int]) -> None:
-        self.edges = self.edges + new_edges
-        self._system(pos, self.edges, new, self.cache)
+        acc = self._accepted
+        self._accepted = None
+        if (
+            acc is not None
+            and acc[1] == list(new_edges)
+            and [acc[2]] == list(new)
+            and np.array_equal(acc[0], pos)
+        ):
+            _, _, _, st, fixed, cache = acc
+            for a, b in new_edges:  # the same edges again, for good
+                self._push(pos, a, b, _NoRegister())
+        else:
+            st = self.struct
+            _, _, fixed, cache = self._evaluate(pos, new_edges, new, st)
+        self.struct, self.fixed, self.cache = st, fixed, cache
+
+
+class _NoRegister:
+    def register(self, k: int) -> None:
+        pass
 
 
 def _direction(u: np.ndarray, kind: str) -> np.ndarray:

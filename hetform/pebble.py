@@ -29,7 +29,7 @@ References
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from hetform.model import BEARING, DISTANCE, Formation, required_rank
@@ -39,7 +39,9 @@ __all__ = [
     "MixedPebbleGame",
     "PebbleGame",
     "generic_rigidity",
+    "merge_independent",
     "prefix_ranks",
+    "step_increment",
 ]
 
 
@@ -288,6 +290,64 @@ def prefix_ranks(n: int, edges: Iterable[tuple[int, int, str]]) -> list[int]:
     return ranks
 
 
+def step_increment(
+    formation: Formation, v: int, edges: Sequence[int], placed: Sequence[bool] | None = None
+) -> int:
+    """Generic rank gained when agent ``v`` joins with exactly the two ``edges`` (indices).
+
+    ``2`` unless both edges join ``v`` to the same agent with the same kind
+    (parallel copies: ``1``).  Local and exact for the direction-length
+    matroid: for every subset ``F`` of the new edge set containing ``k`` of
+    ``v``'s two edges, ``|F| <= |F - v| + k <= 2 (|V(F)| - 1) - l + 2`` by the
+    sparsity of the old edges (``l = 2`` or ``3``), and ``F`` made of the two
+    new edges alone spans 3 vertices, or 2 with one edge of each kind; so a
+    basis of the old edges plus both new edges is independent (a
+    0-extension, Henneberg type I).  The old agents' edges are not looked at.
+    """
+    a, b = (formation.edges[k] for k in edges)
+    oa = a.head if a.tail == v else a.tail
+    ob = b.head if b.tail == v else b.tail
+    return 1 if (oa == ob and a.kind == b.kind) else 2
+
+
+def merge_independent(formation: Formation) -> bool:
+    """Whether the spec's merge order certifies every edge independent, step by step.
+
+    True iff the core's edges are independent (a pebble game on the core's
+    edges only) and every later ``merge:`` item is a single agent sharing
+    exactly two edges with the agents before it, not parallel copies of one
+    constraint (:func:`step_increment`).  Cost ``O(m + c m_c)`` for a core of
+    ``c`` agents and ``m_c`` edges.  False says nothing (use the global game).
+    """
+    merge = formation.merge
+    if not merge:
+        return False
+    n = formation.n
+    pos = [-1] * n
+    for k, group in enumerate(merge):
+        for v in group:
+            pos[v] = k
+    if min(pos, default=0) < 0:
+        return False
+    back: list[list[int]] = [[] for _ in merge]
+    core_edges = []
+    for idx, e in enumerate(formation.edges):
+        if e.tail == e.head:
+            return False
+        k = max(pos[e.tail], pos[e.head])
+        if k == 0:
+            core_edges.append(e)
+        else:
+            back[k].append(idx)
+    for k in range(1, len(merge)):
+        if len(merge[k]) != 1 or len(back[k]) != 2:
+            return False
+        if step_increment(formation, merge[k][0], back[k]) != 2:
+            return False
+    game = MixedPebbleGame(n)
+    return all(game.try_add(e.tail, e.head, e.kind) for e in core_edges)
+
+
 @dataclass(frozen=True)
 class GenericRigidity:
     """Generic (combinatorial) rigidity verdict of a formation.
@@ -353,8 +413,12 @@ def generic_rigidity(formation: Formation) -> GenericRigidity:
 
     Notes
     -----
-    Greedy pass of :class:`MixedPebbleGame` over the edges in spec order
-    [SW99]_; on pure formations this is Laman's count.  Edge direction does
+    When the spec gives a merge order made of single-agent steps with two
+    edges each, :func:`merge_independent` certifies locally, in ``O(m)``, that
+    every edge is independent (then ``rank = m`` and nothing is redundant, the
+    same answer as the game's); otherwise (no merge order, groups, redundant
+    edges) the global greedy pass of :class:`MixedPebbleGame` over the edges
+    in spec order [SW99]_; on pure formations this is Laman's count.  Edge direction does
     not matter for rigidity (it matters for persistence).  Cost ``O(n m)``
     worst case.  Measured once (Python 3.11): 0.016 s for a 1,000-agent
     minimally rigid heterogeneous formation built by 0-extensions (0.21 s for
@@ -369,14 +433,20 @@ def generic_rigidity(formation: Formation) -> GenericRigidity:
     >>> r.rank, r.required_rank, r.rigid, r.minimal
     (2, 2, True, True)
     """
-    game = MixedPebbleGame(formation.n)
-    independent: list[int] = []
-    redundant: list[int] = []
-    for idx, e in enumerate(formation.edges):
-        (independent if game.try_add(e.tail, e.head, e.kind) else redundant).append(idx)
     cls = formation.formation_class
     req = required_rank(formation.n, cls)
-    rank = game.rank
+    if formation.merge is not None and merge_independent(formation):
+        # every edge independent (certified step by step): rank m, nothing redundant
+        rank = formation.m
+        independent = list(range(formation.m))
+        redundant: list[int] = []
+    else:
+        game = MixedPebbleGame(formation.n)
+        independent = []
+        redundant = []
+        for idx, e in enumerate(formation.edges):
+            (independent if game.try_add(e.tail, e.head, e.kind) else redundant).append(idx)
+        rank = game.rank
     return GenericRigidity(
         formation_class=cls,
         n=formation.n,

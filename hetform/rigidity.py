@@ -42,10 +42,11 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import scipy.sparse as sp
 
 from hetform.errors import HetformError
 from hetform.model import BEARING, BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
-from hetform.pebble import generic_rigidity
+from hetform.pebble import GenericRigidity, generic_rigidity
 
 __all__ = [
     "ConstructionOrderError",
@@ -59,6 +60,9 @@ __all__ = [
     "infinitesimal_rigidity",
     "local_degeneracies",
     "rigidity_matrix",
+    "SparseSingularValues",
+    "sparse_rigidity_matrix",
+    "sparse_singular_values",
     "trivial_basis",
     "trivial_motions",
 ]
@@ -69,6 +73,14 @@ RANK_TOL = 1e-9
 MOTION_TOL = 1e-6
 #: Largest formation whose rank is computed by a dense SVD (cost O(m n^2)).
 MAX_DENSE_AGENTS = 2500
+#: Relative accuracy required of a sparse singular-value estimate: the Lanczos
+#: value ``s`` is kept only if its vector ``y`` re-checks, ``| |R y| / |y| - s | <= SPARSE_SV_RTOL * s``.
+SPARSE_SV_RTOL = 1e-6
+#: Threshold partial pivoting of the sparse LU in :func:`sparse_singular_values`:
+#: the diagonal pivot of the construction order is kept unless smaller than this
+#: fraction of its column's largest entry (0 would be no pivoting; 1 full partial pivoting,
+#: whose fill-in is quadratic on grown formations).
+LU_PIVOT_THRESH = 0.01
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])  # rotation by +90 degrees
 
@@ -385,6 +397,25 @@ class InfinitesimalRigidity:
     kernel_residual : float
         ``max |R v|`` over the motions' vectors and the trivial motions: re-check
         that all of them are in the kernel.
+    smallest_singular_values : tuple of float
+        The (up to three) smallest non-zero singular values, descending: the
+        tail of ``singular_values`` for ``method="svd"``; for
+        ``method="construction"`` the sparse shift-invert estimate of
+        :func:`sparse_singular_values` (only for rigid, minimally rigid shapes;
+        empty when not computed).
+    singular_value_method : str
+        ``"dense-svd"``, ``"sparse-shift-invert"`` (Lanczos estimates, re-checked
+        by ``|R y| / |y|``, relative accuracy :data:`SPARSE_SV_RTOL`),
+        ``"sparse-shift-invert-global-tolerance"`` (every 2x2 block of the
+        construction passed its own test but some estimated singular values are
+        below ``rank_tol * sigma_max``, the dense method's test, so they count as
+        zero and their vectors as motions: both methods give one verdict) or
+        ``"none"`` (not computed: the formation is not rigid at the shape or
+        has redundant edges; ``sigma_max`` and ``smallest_nonzero`` are then None).
+    softest_motion : numpy.ndarray or None
+        Unit right singular vector (length ``2n``) of the smallest non-zero
+        singular value, orthogonal to the trivial motions, when the sparse
+        estimate computed it.
     """
 
     formation_class: str
@@ -403,6 +434,9 @@ class InfinitesimalRigidity:
     degenerate_agents: tuple[DegenerateAgent, ...]
     shape_dependent_edges: tuple[int, ...]
     kernel_residual: float
+    smallest_singular_values: tuple[float, ...] = ()
+    singular_value_method: str = "dense-svd"
+    softest_motion: np.ndarray | None = None
 
     @property
     def dof(self) -> int:
@@ -427,6 +461,8 @@ class InfinitesimalRigidity:
             "degenerate_agents": [d.to_dict() for d in self.degenerate_agents],
             "shape_dependent_edges": list(self.shape_dependent_edges),
             "kernel_residual": self.kernel_residual,
+            "smallest_singular_values": list(self.smallest_singular_values),
+            "singular_value_method": self.singular_value_method,
         }
 
 
@@ -656,13 +692,15 @@ def construction_rank(
     formation : Formation
     positions : (n, 2) array or None
     order : sequence of int
-        All agents, each once.  Agent ``order[k]`` (``k >= 1``) must share
-        exactly two edges (either direction, either kind) with the agents
-        before it, except ``order[1]`` of a pure formation, which shares one.
-        So ``m == required_rank``: this is a certificate for minimally rigid
-        (e.g. Henneberg 0-extension / merge-order) formations.
+        All agents, each once.  Agent ``order[k]`` (``k >= 1``) must share at
+        least two edges (either direction, either kind) with the agents before
+        it, except ``order[1]`` of a pure formation, which needs one.  With
+        exactly two (one) everywhere, ``m == required_rank``: a minimally
+        rigid formation built by 0-extensions (a merge order); extra edges
+        (redundant formations) are handled exactly, as compatibility conditions.
     rank_tol : float
-        A step's 2x2 block ``D_k`` is singular iff ``s_2 <= rank_tol * s_1``.
+        A step's block ``D_k`` (its rows restricted to the columns of
+        ``order[k]``) has rank 2 iff ``s_2 > rank_tol * s_1``.
 
     Returns
     -------
@@ -671,18 +709,18 @@ def construction_rank(
     Raises
     ------
     ConstructionOrderError
-        ``order`` is not a permutation or a step does not share the required
-        number of edges.
+        ``order`` is not a permutation or a step shares too few edges with the
+        agents before it.
 
     Notes
     -----
     Order the rows by the step of the later endpoint and the columns by
     ``order``.  Rows of step ``k`` touch only agents ``order[0..k]``, so ``R``
-    is block lower triangular with diagonal blocks ``D_k`` = the step's rows
-    restricted to the columns of ``order[k]``.
+    is block lower triangular with diagonal blocks ``D_k`` (``r_k x 2``).
 
-    *Theorem.* ``rank R = required_rank`` iff every 2x2 ``D_k`` is nonsingular
-    (``D_1`` of a pure formation is a unit row, never zero).
+    *Theorem.* With two rows per step, ``rank R = required_rank`` iff every
+    2x2 ``D_k`` is nonsingular (``D_1`` of a pure formation is a unit row,
+    never zero).
 
     *Proof.* Solve ``R dp = 0`` step by step.  ``dp_{order[0]}`` is free (2
     parameters); a pure formation's ``D_1`` leaves one more free parameter.
@@ -698,16 +736,20 @@ def construction_rank(
     ``p_{order[1]} != p_{order[0]}``), so the kernel exceeds the trivial
     motions. QED.
 
-    The exact rank with singular blocks is computed by the same forward
-    substitution: each singular block adds a free parameter (its null
-    direction) and a compatibility condition (its left null vector applied to
-    the right-hand side); ``dim ker R`` = parameters minus the rank of the
-    conditions.  Cost ``O(m + n p)`` with ``p`` = parameters (2 or 3 plus the
-    number of singular blocks).  The substitution multiplies by ``D_k^{-1}``,
-    so errors grow with ``1 / min_block_ratio``.
+    The exact rank, in every case, is computed by the same forward
+    substitution: a block of rank 1 adds a free parameter (its null
+    direction); the rows of a block beyond its rank add compatibility
+    conditions (the least-squares residual of the block's equations, linear
+    in the parameters); ``dim ker R`` = parameters minus the rank of the
+    conditions (relative tolerance ``rank_tol``, at least absolute
+    ``rank_tol``).  Cost ``O(m + n p)`` with ``p`` = parameters (2 or 3 plus
+    the number of rank-1 blocks); 2x2 blocks are solved in closed form
+    (``s_1 s_2 = |det D_k|``), larger ones by a 2-column SVD.  The
+    substitution multiplies by ``D_k^{-1}``, so errors grow with
+    ``1 / min_block_ratio``.
 
-    Measured once: 0.03 s for 1,000 agents, 0.26 s for 10,000 (Python 3.11,
-    numpy 2.4).
+    Measured once (2 cores shared with other jobs): 0.1 s for 1,000 agents,
+    1 s for 10,000.
     """
     p = _positions(formation, positions)
     n = formation.n
@@ -726,55 +768,80 @@ def construction_rank(
         rows_of[order[max(step[e.tail], step[e.head])]].append(idx)
     for k, v in enumerate(order[1:], start=1):
         need = 1 if (pure and k == 1) else 2
-        if len(rows_of[v]) != need:
+        if len(rows_of[v]) < need:
             raise ConstructionOrderError(
                 f"agent {formation.agents[v].id} (step {k} of the order) shares "
-                f"{len(rows_of[v])} edges with earlier agents; the construction order needs {need}"
+                f"{len(rows_of[v])} edges with earlier agents; the construction order needs "
+                f"{need}"
             )
     _, _, vrow = _edge_rows(formation, p)
+    tails = [e.tail for e in formation.edges]
+    heads = [e.head for e in formation.edges]
 
-    def coeff(idx: int, agent: int) -> np.ndarray:
-        e = formation.edges[idx]
-        return -vrow[idx] if e.tail == agent else vrow[idx]
-
-    # pass 1: classify blocks
-    blocks: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    # pass 1: classify blocks -> (kind, data); kind "inv": nonsingular 2x2, data = inverse;
+    # "svd": any other block, data = (U, s, Vt) with its numerical rank
+    blocks: dict[int, tuple[str, object, int]] = {}
     singular: list[int] = []
     min_ratio = np.inf
-    for v in order[1:]:
-        D = np.array([coeff(idx, v) for idx in rows_of[v]])
-        U, s, Vt = np.linalg.svd(D)
-        blocks[v] = (U, s, Vt)
-        if D.shape[0] == 2:
-            ratio = s[1] / s[0]
+    n_rank1 = 0
+    for k, v in enumerate(order[1:], start=1):
+        idxs = rows_of[v]
+        D = np.array([-vrow[i] if tails[i] == v else vrow[i] for i in idxs])
+        if len(idxs) == 2:
+            det = D[0, 0] * D[1, 1] - D[0, 1] * D[1, 0]
+            s1 = float(
+                np.sqrt(
+                    0.5 * (np.sum(D * D) + np.sqrt(max(np.sum(D * D) ** 2 - 4 * det * det, 0.0)))
+                )
+            )
+            ratio = abs(det) / (s1 * s1) if s1 > 0 else 0.0
             min_ratio = min(min_ratio, ratio)
-            if ratio <= rank_tol:
+            if ratio > rank_tol:
+                inv = np.array([[D[1, 1], -D[0, 1]], [-D[1, 0], D[0, 0]]]) / det
+                blocks[v] = ("inv", inv, 2)
+                continue
+        U, s, Vt = np.linalg.svd(D)
+        rk = 2 if s.size >= 2 and s[1] > rank_tol * s[0] else 1
+        if s.size >= 2 and len(idxs) > 2:
+            min_ratio = min(min_ratio, float(s[1] / s[0]))
+        blocks[v] = ("svd", (U, s, Vt), rk)
+        if rk == 1:
+            n_rank1 += 1
+            if not (pure and k == 1):
                 singular.append(v)
-    n_params = 2 + (1 if pure and n >= 2 else 0) + len(singular)
+    n_params = 2 + n_rank1
     A = np.zeros((n, 2, n_params))  # dp_v = A[v] @ theta
     conditions: list[np.ndarray] = []
     if n:
         A[order[0]] = np.eye(2, n_params)
     nxt = 2
     for v in order[1:]:
-        rhs = np.zeros((len(rows_of[v]), n_params))  # D dp_v = rhs @ theta
-        for r, idx in enumerate(rows_of[v]):
-            e = formation.edges[idx]
-            other = e.head if e.tail == v else e.tail
-            rhs[r] = -coeff(idx, other) @ A[other]
-        U, s, Vt = blocks[v]
-        if len(rows_of[v]) == 1 or v in singular:
+        idxs = rows_of[v]
+        rhs = np.empty((len(idxs), n_params))  # D dp_v = rhs @ theta
+        for r, idx in enumerate(idxs):
+            if tails[idx] == v:
+                rhs[r] = -(vrow[idx] @ A[heads[idx]])  # row: -v at v, +v at the head
+            else:
+                rhs[r] = vrow[idx] @ A[tails[idx]]  # row: -v at the tail, +v at v
+        kind, data, rk = blocks[v]
+        if kind == "inv":
+            A[v] = data @ rhs  # type: ignore[operator]
+            continue
+        U, s, Vt = data  # type: ignore[misc]
+        if rk == 2:
+            A[v] = Vt.T @ ((U[:, :2].T @ rhs) / s[:2, None])
+            if len(idxs) > 2:
+                conditions.append(U[:, 2:].T @ rhs)
+        else:
             # minimum-norm particular solution plus a free multiple of the null direction
             A[v] = np.outer(Vt[0], U[:, 0] @ rhs / s[0])
             A[v][:, nxt] += Vt[1]
             nxt += 1
-            if len(rows_of[v]) == 2:
-                conditions.append(U[:, 1] @ rhs)
-        else:
-            A[v] = Vt.T @ ((U.T @ rhs) / s[:, None])
+            if len(idxs) > 1:
+                conditions.append(U[:, 1:].T @ rhs)
     if conditions:
-        C = np.array(conditions)
-        _, sc, vct = np.linalg.svd(C)
+        C = np.vstack(conditions)
+        _, sc, vct = np.linalg.svd(C, full_matrices=True)
         rc = int(np.sum(sc > rank_tol * max(sc[0], 1.0))) if sc.size else 0
         theta = vct[rc:].T
     else:
@@ -791,6 +858,169 @@ def construction_rank(
         singular_steps=tuple(singular),
         min_block_ratio=float(min_ratio),
         kernel=K,
+    )
+
+
+@dataclass(frozen=True)
+class SparseSingularValues:
+    """Extreme singular values of the rigidity matrix from a sparse factorization.
+
+    Attributes
+    ----------
+    sigma_max : float
+        Largest singular value (Lanczos on ``R^T R``).
+    smallest : tuple of float
+        The ``k`` smallest singular values of ``R`` on the complement of the
+        trivial motions, descending (the smallest non-zero ones when rigid).
+    softest : numpy.ndarray
+        Unit vector ``y`` (length ``2n``, orthogonal to the trivial motions)
+        of the smallest one.
+    recheck : float
+        ``| |R y| - s_min | / s_min``: the independent re-check of the estimate.
+    vectors : numpy.ndarray
+        ``(2n, k)``: orthonormal vectors of ``smallest``, in the same order
+        (orthogonal to the trivial motions; the last column is ``softest``).
+    """
+
+    sigma_max: float
+    smallest: tuple[float, ...]
+    softest: np.ndarray
+    recheck: float
+    vectors: np.ndarray
+
+
+def sparse_rigidity_matrix(formation: Formation, positions: np.ndarray | None = None):  # type: ignore[no-untyped-def]
+    """:func:`rigidity_matrix` as a ``scipy.sparse.csr_matrix`` (4 non-zeros per row, ``O(m)``)."""
+    p = _positions(formation, positions)
+    n, m = formation.n, formation.m
+    if m == 0:
+        return sp.csr_matrix((0, 2 * n))
+    tails, heads, v = _edge_rows(formation, p)
+    rows = np.repeat(np.arange(m), 4)
+    cols = np.stack([2 * tails, 2 * tails + 1, 2 * heads, 2 * heads + 1], axis=1).ravel()
+    vals = np.stack([-v[:, 0], -v[:, 1], v[:, 0], v[:, 1]], axis=1).ravel()
+    return sp.csr_matrix((vals, (rows, cols)), shape=(m, 2 * n))
+
+
+def sparse_singular_values(
+    formation: Formation,
+    positions: np.ndarray | None,
+    order: Sequence[int],
+    *,
+    k: int = 3,
+) -> SparseSingularValues | None:
+    """Largest and ``k`` smallest non-trivial singular values of ``R`` without a dense SVD.
+
+    For a minimally rigid formation with a construction order (each agent
+    after the first shares exactly two edges with the agents before it; one
+    for ``order[1]`` of a pure formation).  Returns None when the order does
+    not fit, the gauge-fixed matrix is singular (not rigid), ARPACK does not
+    converge, or the estimate fails its re-check.
+
+    Notes
+    -----
+    Deleting the columns of the ``t`` coordinates a trivial motion cannot keep
+    still (both of ``order[0]``; for pure classes also the coordinate of
+    ``order[1]`` its rotation / scaling about ``order[0]`` moves most) leaves a
+    square matrix ``M = R P``; with rows sorted by construction step it is
+    block lower triangular, so its sparse LU in that order
+    (``permc_spec="NATURAL"``, pivot threshold :data:`LU_PIVOT_THRESH`) has
+    no fill-in: ``O(m)``.  With ``W = P^T T`` (``T`` the orthonormal trivial
+    motions), ``y = (I - T T^T) P x`` maps ``R^{2n-t}`` onto the complement of
+    the trivial motions and ``|R y|^2 / |y|^2 = x^T M^T M x / x^T (I - W W^T) x``,
+    so the squared singular values of ``R`` on that complement are the
+    eigenvalues of the pencil ``(M^T M, I - W W^T)``; the ``k`` smallest come
+    from ARPACK in shift-invert mode about 0 (``(M^T M)^{-1} = M^{-1} M^{-T}``,
+    two triangular solves per iteration).  ``s_max`` is Lanczos on ``R^T R``.
+    The smallest is re-checked as ``|R y| / |y|`` for its own vector and
+    dropped unless within :data:`SPARSE_SV_RTOL`.
+    """
+    from scipy.sparse.linalg import ArpackError, LinearOperator, eigsh, splu
+
+    p = _positions(formation, positions)
+    n, m = formation.n, formation.m
+    pure = formation.formation_class in (DISTANCE_ONLY, BEARING_ONLY)
+    t = 3 if pure else 2
+    dim = 2 * n - t
+    if n < 3 or m != dim or len(order) != n:
+        return None
+    order = [int(v) for v in order]
+    step = np.empty(n, dtype=int)
+    step[order] = np.arange(n)
+    R = sparse_rigidity_matrix(formation, p).tocsc()
+    tails, heads, _ = _edge_rows(formation, p)
+    later = np.where(step[tails] > step[heads], tails, heads)
+    counts = np.bincount(step[later], minlength=n)
+    need = np.full(n, 2)
+    need[0] = 0
+    if pure:
+        need[1] = 1
+    if not np.array_equal(counts, need):
+        return None
+    a0, a1 = order[0], order[1]
+    pinned = [2 * a0, 2 * a0 + 1]
+    if pure:
+        d = p[a1] - p[a0]
+        move = d @ _J.T if formation.formation_class == DISTANCE_ONLY else d
+        pinned.append(2 * a1 + int(abs(move[1]) > abs(move[0])))
+    colseq = (2 * np.repeat(order, 2) + np.tile([0, 1], n)).astype(int)
+    colseq = colseq[~np.isin(colseq, pinned)]
+    rowseq = np.argsort(step[later], kind="stable")
+    M = R[rowseq][:, colseq].tocsr()
+    # within each two-row step, put the row with the larger diagonal product first
+    first = 1 if pure else 0  # rows of order[1] of a pure class: one row, one column
+    perm = np.arange(m)
+    r0 = np.arange(first, m - 1, 2)
+    if r0.size:
+        c0 = r0
+        a = np.asarray(M[r0, c0]).ravel() * np.asarray(M[r0 + 1, c0 + 1]).ravel()
+        b = np.asarray(M[r0, c0 + 1]).ravel() * np.asarray(M[r0 + 1, c0]).ravel()
+        swap = r0[np.abs(b) > np.abs(a)]
+        perm[swap], perm[swap + 1] = swap + 1, swap
+    M = M[perm].tocsc()
+    try:
+        lu = splu(M, permc_spec="NATURAL", diag_pivot_thresh=LU_PIVOT_THRESH)
+    except RuntimeError:  # exactly singular: not rigid
+        return None
+    T = trivial_basis(p, formation.formation_class)
+    W = T[colseq]
+    Mt = M.T.tocsc()
+    Aop = LinearOperator((dim, dim), matvec=lambda x: Mt @ (M @ x), dtype=float)
+    Bop = LinearOperator((dim, dim), matvec=lambda x: x - W @ (W.T @ x), dtype=float)
+    Ainv = LinearOperator(
+        (dim, dim), matvec=lambda x: lu.solve(lu.solve(x, trans="T")), dtype=float
+    )
+    k = max(1, min(k, dim - 2))
+    try:
+        lam, X = eigsh(Aop, k=k, M=Bop, sigma=0.0, OPinv=Ainv, which="LM")
+        RtR = LinearOperator((2 * n, 2 * n), matvec=lambda x: R.T @ (R @ x), dtype=float)
+        top = eigsh(RtR, k=1, which="LA", return_eigenvectors=False)
+    except (ArpackError, ValueError, RuntimeError):
+        return None
+    idx = np.argsort(lam)
+    lam, X = lam[idx], X[:, idx]
+    if not np.all(np.isfinite(lam)) or lam[0] <= 0:
+        return None
+    s = np.sqrt(lam)
+    Y = np.zeros((2 * n, X.shape[1]))
+    Y[colseq] = X
+    Y -= T @ (T.T @ Y)
+    Y, _ = np.linalg.qr(Y)  # B-orthogonal X -> orthonormal Y (triangular mixing only)
+    y = Y[:, 0]
+    ny = float(np.linalg.norm(y))
+    if ny == 0:
+        return None
+    y = y / ny
+    rs = float(np.linalg.norm(R @ y))
+    recheck = abs(rs - s[0]) / s[0]
+    if recheck > SPARSE_SV_RTOL:
+        return None
+    return SparseSingularValues(
+        sigma_max=float(np.sqrt(max(float(top[0]), 0.0))),
+        smallest=tuple(float(x) for x in s[::-1]),
+        softest=y,
+        recheck=recheck,
+        vectors=Y[:, ::-1],
     )
 
 
@@ -842,6 +1072,8 @@ def infinitesimal_rigidity(
     method: Literal["auto", "svd", "construction"] = "auto",
     order: Sequence[int] | None = None,
     max_dense_agents: int = MAX_DENSE_AGENTS,
+    generic: GenericRigidity | None = None,
+    singular_values: bool = True,
 ) -> InfinitesimalRigidity:
     """Is the formation infinitesimally rigid at ``positions``?  With motions and diagnosis.
 
@@ -859,13 +1091,24 @@ def infinitesimal_rigidity(
     method : {"auto", "svd", "construction"}
         ``"svd"``: dense singular values of the ``m x 2n`` matrix, ``O(m n^2)``
         time and ``O(m n)`` memory.  ``"construction"``: :func:`construction_rank`
-        with ``order`` (minimally rigid formations given by 0-extensions);
-        ``O(m)``.  ``"auto"``: ``"svd"`` up to ``max_dense_agents`` agents, else
-        ``"construction"``.
+        with ``order`` (each agent sharing at least two edges with the agents
+        before it; exact, also with redundant edges), ``O(m)``, plus, for a
+        rigid, minimally rigid shape, the sparse estimates of
+        :func:`sparse_singular_values` (``O(m)`` per iteration), to which the
+        dense method's global test ``s <= rank_tol * s_max`` is applied as
+        well, so both methods give one verdict.  ``"auto"``: ``"svd"`` up to
+        ``max_dense_agents`` agents, else ``"construction"``.
     order : sequence of int, optional
         Construction order for ``method="construction"``.
     max_dense_agents : int
         Largest ``n`` for which ``"auto"`` uses the SVD (default 2500).
+    generic : GenericRigidity, optional
+        The formation's :func:`hetform.pebble.generic_rigidity` when already
+        computed (it is not recomputed).
+    singular_values : bool
+        For ``method="construction"``: also estimate the largest and the three
+        smallest non-zero singular values by :func:`sparse_singular_values`
+        (rigid, minimally rigid shapes only; ``O(m)`` per Lanczos iteration).
 
     Returns
     -------
@@ -905,7 +1148,7 @@ def infinitesimal_rigidity(
     """
     p = _positions(formation, positions)
     n = formation.n
-    gen = generic_rigidity(formation)
+    gen = generic if generic is not None else generic_rigidity(formation)
     req = gen.required_rank
     if method == "auto":
         method = "svd" if n <= max_dense_agents else "construction"
@@ -919,9 +1162,12 @@ def infinitesimal_rigidity(
     degenerate = list(local_degeneracies(formation, p, rank_tol=rank_tol))
     T = trivial_motions(formation, p)
     R = None
-    singular_values: tuple[float, ...] = ()
+    singular_values_: tuple[float, ...] = ()
     sigma_max = smallest_nonzero = largest_zero = gap = None
     shape_dependent: tuple[int, ...] = ()
+    smallest: tuple[float, ...] = ()
+    sv_method = "dense-svd"
+    softest: np.ndarray | None = None
     if method == "svd":
         R = rigidity_matrix(formation, p)
         Vt = None
@@ -934,7 +1180,7 @@ def infinitesimal_rigidity(
             s = np.linalg.svd(R, compute_uv=False)
         sigma_max = float(s[0]) if s.size else 0.0
         rank = int(np.sum(s > rank_tol * sigma_max)) if s.size else 0
-        singular_values = tuple(float(x) for x in s)
+        singular_values_ = tuple(float(x) for x in s)
         smallest_nonzero = float(s[rank - 1]) if rank else 0.0
         largest_zero = float(s[rank]) if rank < s.size else 0.0
         gap = smallest_nonzero / largest_zero if largest_zero > 0 else float("inf")
@@ -953,11 +1199,49 @@ def infinitesimal_rigidity(
             raise ShapeError("method='construction' needs a construction order (order=...)")
         cr = construction_rank(formation, p, order, rank_tol=rank_tol)
         rank, K = cr.rank, cr.kernel
-        seen = {(d.agent, d.edges) for d in degenerate}
-        for v in cr.singular_steps:
-            d = _construction_degeneracy(formation, p, cr.order, v, rank_tol)
-            if (d.agent, d.edges) not in seen:
-                degenerate.append(d)
+        if rank < req:
+            seen = {(d.agent, d.edges) for d in degenerate}
+            for v in cr.singular_steps:
+                d = _construction_degeneracy(formation, p, cr.order, v, rank_tol)
+                if (d.agent, d.edges) not in seen:
+                    degenerate.append(d)
+        sv_method = "none"
+        est = (
+            sparse_singular_values(formation, p, cr.order)
+            if singular_values and rank == req and formation.m == req
+            else None
+        )
+        if est is not None:
+            sv_method = "sparse-shift-invert"
+            sigma_max = est.sigma_max
+            smallest = est.smallest
+            smallest_nonzero = est.smallest[-1]
+            softest = est.softest
+            # The blocks are tested one by one (relative to each block); the dense SVD
+            # tests sigma_min against rank_tol * sigma_max.  Apply that global test too, so
+            # that both methods give one verdict: singular values below it are dropped
+            # and their vectors are the (numerical) non-trivial motions.
+            low = [i for i, x in enumerate(est.smallest) if x <= rank_tol * est.sigma_max]
+            if low and (len(low) < len(est.smallest) or n > max_dense_agents):
+                # (with every estimate below the tolerance above the dense limit, the
+                # deficiency is at least len(low): reported as such)
+                rank = req - len(low)
+                K = np.hstack([T, est.vectors[:, low]])
+                smallest = tuple(x for x in est.smallest if x > rank_tol * est.sigma_max)
+                smallest_nonzero = smallest[-1] if smallest else None
+                largest_zero = est.smallest[low[0]]
+                gap = smallest_nonzero / largest_zero if smallest_nonzero else None
+                softest = None
+                sv_method = "sparse-shift-invert-global-tolerance"
+            elif low:  # all estimated ones below: the count is unknown, use the dense SVD
+                return infinitesimal_rigidity(
+                    formation,
+                    p,
+                    rank_tol=rank_tol,
+                    motion_tol=motion_tol,
+                    method="svd",
+                    generic=gen,
+                )
     N = _nontrivial(K, T) if rank < req else np.zeros((2 * n, 0))
     motions = tuple(
         describe_motion(formation, p, N[:, c], motion_tol=motion_tol) for c in range(N.shape[1])
@@ -975,7 +1259,7 @@ def infinitesimal_rigidity(
         rigid=rank == req,
         method=method,
         rank_tol=rank_tol,
-        singular_values=singular_values,
+        singular_values=singular_values_,
         sigma_max=sigma_max,
         smallest_nonzero=smallest_nonzero,
         largest_zero=largest_zero,
@@ -984,6 +1268,11 @@ def infinitesimal_rigidity(
         degenerate_agents=tuple(degenerate),
         shape_dependent_edges=shape_dependent,
         kernel_residual=residual,
+        smallest_singular_values=smallest
+        if method != "svd"
+        else tuple(singular_values_[max(rank - 3, 0) : rank]),
+        singular_value_method=sv_method,
+        softest_motion=softest,
     )
 
 

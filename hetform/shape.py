@@ -17,8 +17,11 @@ bearing-only ones.  The one nearest to the sketch positions (after the best
 trivial motion) is selected.
 
 Complexity: the construction order is found in O(n + m); each enumerated
-realization costs O(n + m); the least-squares fallback costs
-O(starts * iterations * m * n) with a dense Jacobian.
+realization costs O(n + m) (agents that would coincide are found with a hash
+grid, O(1) per candidate), and at most ``max(2, ENUMERATION_WORK // n)``
+realizations are enumerated, so the enumeration is O(n + m) in all; the
+least-squares fallback costs O(starts * iterations * m * n) with a dense
+Jacobian.
 """
 
 from __future__ import annotations
@@ -53,6 +56,16 @@ SKETCH_TOL = 0.05
 AMBIGUITY_RATIO = 2.0
 #: Starts of the least-squares fallback (sketch first when given, then seeded random).
 LSQ_STARTS = 16
+#: Most agent positions (realizations x agents) the enumeration stores: the cap on
+#: realizations is lowered to ``max(2, ENUMERATION_WORK // n)`` for large formations,
+#: so the enumeration stays linear in ``n`` (256 realizations up to 3,906 agents,
+#: 100 at 10,000, 10 at 100,000).
+ENUMERATION_WORK = 1_000_000
+
+
+def enumeration_cap(n: int, max_realizations: int = MAX_REALIZATIONS) -> int:
+    """Realizations enumerated for ``n`` agents: ``min(max_realizations, max(2, ENUMERATION_WORK // n))``."""
+    return min(max_realizations, max(2, ENUMERATION_WORK // max(n, 1)))
 
 
 @dataclass(frozen=True)
@@ -111,22 +124,42 @@ def _pt(p: np.ndarray) -> str:
 
 
 # --------------------------------------------------------------------- errors
+def _targets(formation: Formation) -> tuple[np.ndarray, ...]:
+    """Edge arrays ``(tails, heads, is_distance, d*, g*)`` for vectorized constraint errors."""
+    m = formation.m
+    tails = np.fromiter((e.tail for e in formation.edges), dtype=int, count=m)
+    heads = np.fromiter((e.head for e in formation.edges), dtype=int, count=m)
+    is_d = np.fromiter((e.kind == DISTANCE for e in formation.edges), dtype=bool, count=m)
+    dist = np.fromiter(
+        (e.distance if e.distance is not None else 1.0 for e in formation.edges),
+        dtype=float,
+        count=m,
+    )
+    g = np.array(
+        [e.bearing if e.bearing is not None else (1.0, 0.0) for e in formation.edges], dtype=float
+    ).reshape(m, 2)
+    return tails, heads, is_d, dist, g
+
+
+def _errors(targets: tuple[np.ndarray, ...], p: np.ndarray) -> np.ndarray:
+    tails, heads, is_d, dist, g = targets
+    z = p[heads] - p[tails]
+    r = np.hypot(z[:, 0], z[:, 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = z / r[:, None]
+        err_b = np.hypot(unit[:, 0] - g[:, 0], unit[:, 1] - g[:, 1])
+    err_b = np.where(r == 0.0, 2.0, err_b)
+    return np.where(is_d, np.abs(r - dist) / dist, err_b)
+
+
 def constraint_errors(formation: Formation, p: np.ndarray) -> np.ndarray:
-    """Per-edge constraint error at ``p``: ``| |z| - d* | / d*`` or ``|g - g*|``."""
-    err = np.empty(formation.m)
-    for k, e in enumerate(formation.edges):
-        z = p[e.head] - p[e.tail]
-        r = float(np.hypot(z[0], z[1]))
-        if e.kind == DISTANCE:
-            assert e.distance is not None
-            err[k] = abs(r - e.distance) / e.distance
-        else:
-            assert e.bearing is not None
-            if r == 0.0:
-                err[k] = 2.0
-            else:
-                err[k] = float(np.hypot(z[0] / r - e.bearing[0], z[1] / r - e.bearing[1]))
-    return err
+    """Per-edge constraint error at ``p``: ``| |z| - d* | / d*`` or ``|g - g*|`` (2 at ``z = 0``).
+
+    Vectorized, ``O(m)``.
+    """
+    if formation.m == 0:
+        return np.empty(0)
+    return _errors(_targets(formation), np.asarray(p, dtype=float))
 
 
 def max_error(formation: Formation, p: np.ndarray) -> float:
@@ -354,6 +387,37 @@ def _enumerate(
     out: list[np.ndarray] = []
     failure: tuple[int, str] | None = None
     p = p0.copy()
+    # Agents on a uniform grid of cell size ``cell`` (>= the coincidence distance ``close``):
+    # a point can only coincide with agents in its own or the 8 neighbouring cells.  Agents
+    # deeper in the order than the one being placed may sit in the grid from an abandoned
+    # branch; they are skipped by their place in the order.
+    close = 1e-9 * scale
+    cell = 1e-6 * scale
+    grid: dict[tuple[int, int], set[int]] = {}
+    cell_of: dict[int, tuple[int, int]] = {}
+
+    def _key(q: np.ndarray) -> tuple[int, int]:
+        return (int(np.floor(q[0] / cell)), int(np.floor(q[1] / cell)))
+
+    def _put(v: int) -> None:
+        old_key = cell_of.get(v)
+        if old_key is not None:
+            grid[old_key].discard(v)
+        key = _key(p[v])
+        grid.setdefault(key, set()).add(v)
+        cell_of[v] = key
+
+    def _occupied(q: np.ndarray, k: int) -> bool:
+        kx, ky = _key(q)
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for w in grid.get((kx + dx, ky + dy), ()):
+                    if pos_in_order[w] < k and np.hypot(*(p[w] - q)) <= close:
+                        return True
+        return False
+
+    for v in order[:2]:
+        _put(v)
 
     def candidates(k: int) -> list[np.ndarray]:
         nonlocal failure
@@ -385,11 +449,9 @@ def _enumerate(
                     if np.hypot(z[0] / r - e.bearing[0], z[1] / r - e.bearing[1]) > tol_abs * 10:
                         ok = False
                         break
-            # agents never coincide
+            # agents never coincide (grid lookup: O(1) instead of a scan of the placed agents)
             if ok:
-                placed = order[:k]
-                d = np.hypot(*(p[placed] - q).T)
-                ok = bool(np.min(d) > 1e-9 * scale)
+                ok = not _occupied(q, k)
             if ok:
                 good.append(q.copy())
         if not good and failure is None:
@@ -410,6 +472,7 @@ def _enumerate(
             continue
         stack.append((k, cands, i + 1))
         p[order[k]] = cands[i]
+        _put(order[k])
         if k + 1 == n:
             out.append(p.copy())
             if len(out) >= cap:
@@ -420,13 +483,42 @@ def _enumerate(
     return out, capped, failure
 
 
-def _dedupe(formation_class: str, reals: list[np.ndarray]) -> list[np.ndarray]:
-    """Drop realizations equal to an earlier one up to the class's trivial motions."""
-    kept: list[np.ndarray] = []
-    for r in reals:
-        if all(deviation(formation_class, k, r) > 1e-7 for k in kept):
-            kept.append(r)
-    return kept
+def _dedupe(
+    formation_class: str, reals: list[np.ndarray], fixed_core: bool = False
+) -> list[np.ndarray]:
+    """Drop realizations equal to an earlier one up to the class's trivial motions.
+
+    Equal means :func:`deviation` at most 1e-7.  With ``fixed_core`` (the
+    construction's realizations: the core pair sits at the same points in
+    all of them, which fixes translation and scale, and rotation up to a
+    mirror image) two heterogeneous or bearing-only realizations are equal up
+    to a trivial motion iff they are equal pointwise, and they can differ only
+    at the agents where some realization differs from the first one; those are
+    compared first (a necessary condition) and the aligned deviation is
+    computed only for the pairs that pass.  Cost ``O(R n + R^2 v)`` with ``v``
+    the number of varying agents (the depth-first enumeration varies the last
+    agents of the order first, so ``v`` is small); ``O(R^2 n)`` otherwise.
+    """
+    if len(reals) <= 1:
+        return list(reals)
+    stack = np.stack(reals)  # (R, n, 2)
+    varying = np.flatnonzero(np.any(stack != stack[:1], axis=(0, 2)))
+    kept: list[int] = []
+    for i, r in enumerate(reals):
+        tol = 1e-7 * diameter(r)
+        dup = False
+        if kept:
+            if formation_class == DISTANCE_ONLY or not fixed_core:
+                cands = kept  # a mirror image (or a moved copy) differs everywhere
+            else:
+                # equal core, equal scale: equal up to a trivial motion iff equal pointwise
+                sub = stack[kept][:, varying] - r[varying]
+                close = np.max(np.hypot(sub[..., 0], sub[..., 1]), axis=1, initial=0.0) <= tol
+                cands = [kept[j] for j in np.flatnonzero(close)]
+            dup = any(deviation(formation_class, reals[j], r) <= 1e-7 for j in cands)
+        if not dup:
+            kept.append(i)
+    return [reals[i] for i in kept]
 
 
 # ------------------------------------------------------------- least squares
@@ -543,8 +635,10 @@ def realize(
         p0[a] = sketch[a] if sketch is not None else 0.0
         p0[b] = p0[a] + zab
         # the core pair's own extra edges are checked as part of the result
-        reals, capped, failure = _enumerate(formation, order, p0, sketch, max_realizations)
-        reals = [r for r in reals if max_error(formation, r) <= CONSTRAINT_TOL * 10]
+        cap = enumeration_cap(n, max_realizations)
+        reals, capped, failure = _enumerate(formation, order, p0, sketch, cap)
+        targets = _targets(formation)
+        reals = [r for r in reals if float(np.max(_errors(targets, r))) <= CONSTRAINT_TOL * 10]
         if not reals:
             _, best = _least_squares(formation, sketch, lsq_starts, seed)
             where = ""
@@ -588,7 +682,7 @@ def realize(
                 "exist",
             )
         )
-    reals = _dedupe(cls, reals)
+    reals = _dedupe(cls, reals, fixed_core=method == "construction")
     devs: list[float] = []
     if sketch is not None:
         devs = [deviation(cls, r, sketch) for r in reals]
@@ -643,11 +737,18 @@ def realize(
             )
         )
     if capped:
+        cap = enumeration_cap(n, max_realizations)
+        why = (
+            f" (the cap is {max_realizations}, lowered to {ENUMERATION_WORK:,} agent placements "
+            f"/ {n} agents)"
+            if cap < max_realizations
+            else ""
+        )
         findings.append(
             Finding(
                 "shape-capped",
                 "info",
-                f"enumeration stopped at {max_realizations} realizations; there are more",
+                f"enumeration stopped at {cap} realizations{why}; there are more",
             )
         )
     return ShapeResult(

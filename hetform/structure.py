@@ -27,7 +27,7 @@ from hetform.model import (
     finding_at,
     required_rank,
 )
-from hetform.pebble import MixedPebbleGame, generic_rigidity
+from hetform.pebble import GenericRigidity, MixedPebbleGame, generic_rigidity, step_increment
 
 #: Most out-edge selections the persistence test of a formation with redundant
 #: edges enumerates (the product over agents of C(out-degree, 2)); above it the
@@ -134,7 +134,9 @@ def leader_structure(formation_class: str, dof: tuple[int, ...]) -> tuple[str, s
     return "none", why
 
 
-def persistence(formation: Formation, *, cap: int = PERSISTENCE_CAP) -> Persistence:
+def persistence(
+    formation: Formation, *, cap: int = PERSISTENCE_CAP, generic: GenericRigidity | None = None
+) -> Persistence:
     """Constraint consistency and persistence of the directed graph (2-D).
 
     For a minimally rigid formation the graph is constraint consistent iff no
@@ -144,13 +146,15 @@ def persistence(formation: Formation, *, cap: int = PERSISTENCE_CAP) -> Persiste
     exactly two out-edges of each agent with more must be rigid.  For a
     formation that is not rigid only the out-degree condition is checked.
 
-    Complexity: O(n m) per selection; ``prod_i C(out_degree_i, 2)`` selections,
-    capped at ``cap``.
+    Complexity: O(n + m) when no agent has out-degree above 2 (given
+    ``generic``, the formation's :func:`hetform.pebble.generic_rigidity`, which
+    is otherwise computed); else O(n m) per selection;
+    ``prod_i C(out_degree_i, 2)`` selections, capped at ``cap``.
     """
     n = formation.n
     out = tuple(formation.out_degree())
     dof = tuple(max(0, 2 - d) for d in out)
-    gen = generic_rigidity(formation)
+    gen = generic if generic is not None else generic_rigidity(formation)
     over = [i for i in range(n) if out[i] > 2]
     structure, reason = leader_structure(formation.formation_class, dof)
     leaders = tuple(i for i in range(n) if dof[i] > 0)
@@ -266,32 +270,42 @@ def _build_steps(
     """Steps (with incremental generic ranks) of an order given as groups of agents.
 
     Returns the steps and problems ``(group position, message)``.  Complexity:
-    one incremental pebble game over all edges, O(n m) in total.
+    O(n + m) while every step after the core is one agent with two edges
+    (:func:`hetform.pebble.step_increment`); from the first other step on, one
+    incremental pebble game over all edges, O(n m) in total.
     """
     n = formation.n
-    game = MixedPebbleGame(n)
+    # The incremental pebble game is only started when a step is not a single agent
+    # with two edges (those steps raise the rank by pebble.step_increment, exactly);
+    # it then replays the edges added so far.
+    game: MixedPebbleGame | None = None
+    history: list[int] = []
     inc: list[list[int]] = [[] for _ in range(n)]
     for k, e in enumerate(formation.edges):
         inc[e.tail].append(k)
         inc[e.head].append(k)
     placed: set[int] = set()
+    is_placed = [False] * n
+    member = [False] * n  # placed or joining in the current step
     out_old = [0] * n
     rank = 0
-    kinds: list[str] = []
+    kind_set: set[str] = set()
     steps: list[MergeStep] = []
     problems: list[tuple[int, str]] = []
 
     def add(agents: list[int], case: str | None, gpos: int, group: int | None) -> None:
-        nonlocal rank
-        new = set(agents)
+        nonlocal rank, game
+        for v in agents:
+            member[v] = True
+        edges = formation.edges
         es = sorted(
             {
                 k
                 for v in agents
                 for k in inc[v]
-                if formation.edges[k].tail in placed | new
-                and formation.edges[k].head in placed | new
-                and not (formation.edges[k].tail in placed and formation.edges[k].head in placed)
+                if member[edges[k].tail]
+                and member[edges[k].head]
+                and not (is_placed[edges[k].tail] and is_placed[edges[k].head])
             }
         )
         via: tuple[int, ...] = ()
@@ -299,15 +313,28 @@ def _build_steps(
             case, via = _classify(
                 formation, agents[0], placed, out_old, [formation.edges[k] for k in es]
             )
-        for k in es:
-            e = formation.edges[k]
-            kinds.append(e.kind)
-            if game.try_add(e.tail, e.head, e.kind):
-                rank += 1
-        placed.update(new)
+        kind_set.update(formation.edges[k].kind for k in es)
+        if game is None and case != "core" and len(agents) == 1 and len(es) == 2:
+            rank += step_increment(formation, agents[0], es)
+        else:
+            if game is None:
+                game = MixedPebbleGame(n)
+                for k in history:
+                    e = formation.edges[k]
+                    game.try_add(e.tail, e.head, e.kind)
+            for k in es:
+                e = formation.edges[k]
+                game.try_add(e.tail, e.head, e.kind)
+            rank = game.rank
+            if case == "core":
+                game = None  # the core's rank is known; later 2-edge steps stay local
+        history.extend(es)
+        placed.update(agents)
+        for v in agents:
+            is_placed[v] = True
         for k in es:
             out_old[formation.edges[k].tail] += 1
-        req = required_rank(len(placed), classify_edges(kinds))
+        req = required_rank(len(placed), classify_edges(kind_set))
         steps.append(MergeStep(tuple(agents), case, tuple(es), rank == req, rank, req, via, group))
         if rank != req:
             names = ", ".join(formation.agents[i].id for i in agents)

@@ -26,7 +26,15 @@ block ``-k sum_e w_e M_e`` and nothing else, which is stable for every
 
 Complexity per step: O(b^3) per evaluation of ``alpha`` for the changed
 blocks of total size ``b``, about :data:`GRID_POINTS` + 40 evaluations, plus
-O(b^6) once for the Kronecker-sum pencil when ``b <= KRON_LIMIT``.
+O(b^6) once for the Kronecker-sum pencil when ``b <= KRON_LIMIT``.  The
+components are kept incrementally (:class:`_Structure`), so a step assembles
+only the blocks it changes: a unilateral step is O(1) linear algebra; an
+interconnection step costs O(b^3) for the component it merges into (for
+formations grown through the leader / co-leaders, the sink, which grows with
+every such step).  The final formation's verdict uses
+:func:`hetform.dynamics.stability` (block-triangular above
+``BLOCK_AUTO_LIMIT`` coordinates); margins skip gains whose tails lie in
+components above :data:`MARGIN_BLOCK_LIMIT` coordinates.
 """
 
 from __future__ import annotations
@@ -84,6 +92,13 @@ PAPER_LIMIT = 40
 PAPER_GRID = 121
 #: Margins are computed per edge up to this many edges, per step group above.
 MARGIN_EDGE_LIMIT = 400
+#: Margins are computed only for gains whose edges' tails lie in strongly connected
+#: components of at most this many coordinates (each costs dense O(b^3) work on its
+#: component); the others are listed in a ``gains-margins-skipped`` finding.
+MARGIN_BLOCK_LIMIT = 400
+#: The rank-1 margin test reuses a block's eigendecomposition for another edge of the
+#: same block when the two assembled final matrices agree to this relative precision.
+RANK1_REUSE_RTOL = 1e-12
 
 
 # ------------------------------------------------------------------ results
@@ -251,6 +266,157 @@ class _Block:
     sink: bool
 
 
+class _Structure:
+    """Strongly connected components of the sensing digraph of a growing set of agents.
+
+    Agents are added step by step (:meth:`add`); an edge becomes active when both
+    ends are placed.  Adding an edge ``u -> w`` between components merges the
+    components on the paths ``w ~> u`` of the condensation (found by a forward
+    search from ``w``'s component, then a backward one inside it), so a step costs
+    the size of the components it touches, not of the formation: a unilateral step
+    creates the joining agent's own component in O(1).  :class:`_System` built
+    with a structure only assembles the components containing an agent of
+    ``dirty`` (or a free edge's tail) and takes the others' ``(alpha, certified)``
+    from its cache.
+    """
+
+    def __init__(self, formation: Formation) -> None:
+        self.formation = formation
+        n = formation.n
+        self.incident: list[list[int]] = [[] for _ in range(n)]
+        for k, e in enumerate(formation.edges):
+            self.incident[e.tail].append(k)
+            if e.head != e.tail:
+                self.incident[e.head].append(k)
+        self.order: dict[int, int] = {}  # agent -> placement index
+        self.comp: dict[int, int] = {}  # agent -> component id
+        self.members: dict[int, list[int]] = {}  # component id -> agents, placement order
+        self.key: dict[int, frozenset[int]] = {}
+        self.succ: dict[int, set[int]] = {}
+        self.pred: dict[int, set[int]] = {}
+        self.sinks: set[int] = set()
+        self.rows: dict[int, list[int]] = {}  # agent -> active edges with that tail, ascending
+        self.active: set[int] = set()
+        self.kinds: set[str] = set()
+        self._next = 0
+        #: sink complement bases (see :meth:`_System._add_block`)
+        self.qcache: dict[tuple[frozenset[int], str], np.ndarray] = {}
+
+    @property
+    def agents(self) -> list[int]:
+        return sorted(self.order, key=self.order.__getitem__)
+
+    def copy(self) -> _Structure:
+        """An independent copy (O(n + m)), e.g. to try a step and drop it."""
+        out = _Structure.__new__(_Structure)
+        out.formation = self.formation
+        out.incident = [list(x) for x in self.incident]
+        out.order = dict(self.order)
+        out.comp = dict(self.comp)
+        out.members = {c: list(m) for c, m in self.members.items()}
+        out.key = dict(self.key)
+        out.succ = {c: set(x) for c, x in self.succ.items()}
+        out.pred = {c: set(x) for c, x in self.pred.items()}
+        out.sinks = set(self.sinks)
+        out.rows = {a: list(r) for a, r in self.rows.items()}
+        out.active = set(self.active)
+        out.kinds = set(self.kinds)
+        out._next = self._next
+        out.qcache = dict(self.qcache)  # a trial may place an agent elsewhere: own entries
+        return out
+
+    def register(self, k: int) -> None:
+        """Edge ``k`` was appended to a growing ``formation.edges`` (generator use)."""
+        e = self.formation.edges[k]
+        self.incident[e.tail].append(k)
+        if e.head != e.tail:
+            self.incident[e.head].append(k)
+
+    def add(self, agents: Sequence[int]) -> list[int]:
+        """Place ``agents``; returns the edges that became active (ascending)."""
+        import bisect
+
+        for a in agents:
+            if a in self.order:
+                continue
+            self.order[a] = len(self.order)
+            c = self._next
+            self._next += 1
+            self.comp[a] = c
+            self.members[c] = [a]
+            self.key[c] = frozenset((a,))
+            self.succ[c], self.pred[c] = set(), set()
+            self.sinks.add(c)
+            self.rows[a] = []
+        new = sorted(
+            {
+                k
+                for a in agents
+                for k in self.incident[a]
+                if k not in self.active
+                and self.formation.edges[k].tail in self.order
+                and self.formation.edges[k].head in self.order
+            }
+        )
+        for k in new:
+            e = self.formation.edges[k]
+            self.active.add(k)
+            self.kinds.add(e.kind)
+            bisect.insort(self.rows[e.tail], k)
+            self._link(self.comp[e.tail], self.comp[e.head])
+        return new
+
+    def _link(self, cu: int, cw: int) -> None:
+        if cu == cw or cw in self.succ[cu]:
+            return
+        # forward search from cw: does it reach cu?
+        seen = {cw}
+        stack = [cw]
+        while stack:
+            c = stack.pop()
+            for d in self.succ[c]:
+                if d not in seen:
+                    seen.add(d)
+                    stack.append(d)
+        if cu not in seen:
+            self.succ[cu].add(cw)
+            self.pred[cw].add(cu)
+            self.sinks.discard(cu)
+            return
+        # the components on the paths cw ~> cu (inside the forward set) close a cycle
+        merged = {cu}
+        stack = [cu]
+        while stack:
+            c = stack.pop()
+            for d in self.pred[c]:
+                if d in seen and d not in merged:
+                    merged.add(d)
+                    stack.append(d)
+        keep = max(merged, key=lambda c: len(self.members[c]))
+        for c in merged - {keep}:
+            for a in self.members[c]:
+                self.comp[a] = keep
+            self.members[keep].extend(self.members.pop(c))
+            self.succ[keep] |= self.succ.pop(c)
+            self.pred[keep] |= self.pred.pop(c)
+            self.key.pop(c)
+            self.sinks.discard(c)
+        self.succ[keep] -= merged
+        self.pred[keep] -= merged
+        for d in self.succ[keep]:
+            self.pred[d] -= merged
+            self.pred[d].add(keep)
+        for d in self.pred[keep]:
+            self.succ[d] -= merged
+            self.succ[d].add(keep)
+        self.members[keep].sort(key=self.order.__getitem__)
+        self.key[keep] = frozenset(self.members[keep])
+        if self.succ[keep]:
+            self.sinks.discard(keep)
+        else:
+            self.sinks.add(keep)
+
+
 class _System:
     """``A(k) = A0 + k A1`` of a (sub-)formation, split into SCC blocks.
 
@@ -275,9 +441,14 @@ class _System:
         cache: dict[frozenset[int], tuple[float, bool]] | None = None,
         dirty: frozenset[int] = frozenset(),
         certify: bool = False,
+        structure: _Structure | None = None,
     ):
-        loc = {a: i for i, a in enumerate(agents)}
         self.agents = agents
+        if structure is not None and self._init_fast(
+            formation, target, fixed, free, unit_blocks, cache, dirty, certify, structure
+        ):
+            return
+        loc = {a: i for i, a in enumerate(agents)}
         edges = [k for k, e in enumerate(formation.edges) if e.tail in loc and e.head in loc]
         self.cls = classify_edges(formation.edges[k].kind for k in edges)
         g = nx.DiGraph()
@@ -352,6 +523,117 @@ class _System:
                 cache[key] = (a, ok)
             self.alpha_const = max(self.alpha_const, a)
             self.const_ok &= ok
+
+    def _init_fast(
+        self,
+        formation: Formation,
+        target: np.ndarray,
+        fixed: dict[int, float],
+        free: dict[int, float],
+        unit_blocks: np.ndarray,
+        cache: dict[frozenset[int], tuple[float, bool]] | None,
+        dirty: frozenset[int],
+        certify: bool,
+        st: _Structure,
+    ) -> bool:
+        """The same blocks as the generic path, assembled from ``st`` (the changed ones only).
+
+        Returns False (nothing set) where the generic path treats the formation
+        specially: several sinks, or a pure class whose sink is one agent.
+        """
+        cls = classify_edges(st.kinds)
+        if len(st.sinks) != 1:
+            return False
+        main = next(iter(st.sinks))
+        if (
+            cls in (DISTANCE_ONLY, BEARING_ONLY)
+            and len(st.members[main]) == 1
+            and len(st.order) > 1
+        ):
+            return False
+        self.cls = cls
+        self.n_sinks = 1
+        self.blocks = []
+        self.alpha_const = -math.inf
+        self.const_ok = True
+        changing = {formation.edges[k].tail for k in free}
+        touched = {st.comp[a] for a in (set(dirty) | changing) if a in st.comp}
+        todo = []
+        for cid, key in st.key.items():
+            if cid not in touched and cache is not None and key in cache:
+                a, ok = cache[key]
+                self.alpha_const = max(self.alpha_const, a)
+                self.const_ok &= ok
+            else:
+                todo.append(cid)
+        for cid in todo:
+            c = st.members[cid]
+            where = {a: i for i, a in enumerate(c)}
+            A0 = np.zeros((2 * len(c), 2 * len(c)))
+            A1 = np.zeros_like(A0)
+            for ti in c:
+                r = 2 * where[ti]
+                for k in st.rows[ti]:
+                    e = formation.edges[k]
+                    w, mat = (free[k], A1) if k in free else (fixed[k], A0)
+                    M = w * unit_blocks[k]
+                    mat[r : r + 2, r : r + 2] -= M
+                    hj = where.get(e.head)
+                    if hj is not None:
+                        mat[r : r + 2, 2 * hj : 2 * hj + 2] += M
+            self._add_block(
+                c,
+                A0,
+                A1,
+                bool(set(c) & changing),
+                cid == main,
+                target,
+                st.key[cid],
+                cache,
+                certify,
+                st.qcache,
+            )
+        return True
+
+    def _add_block(
+        self,
+        c: list[int],
+        A0: np.ndarray,
+        A1: np.ndarray,
+        k_dep: bool,
+        sink: bool,
+        target: np.ndarray,
+        key: frozenset[int],
+        cache: dict[frozenset[int], tuple[float, bool]] | None,
+        certify: bool,
+        qcache: dict[tuple[frozenset[int], str], np.ndarray] | None = None,
+    ) -> None:
+        """Reduce a sink block, keep a k-dependent one, evaluate (and cache) a constant one.
+
+        ``qcache`` keeps the sink's complement basis per (agent set, class): the
+        target positions are fixed, so it is the same matrix every time.
+        """
+        if sink:
+            qkey = (key, self.cls)
+            Q = qcache.get(qkey) if qcache is not None else None
+            if Q is None:
+                Q = self._complement(target[c], self.cls)
+                if qcache is not None:
+                    qcache[qkey] = Q
+            A0, A1 = Q.T @ A0 @ Q, Q.T @ A1 @ Q
+        if k_dep:
+            self.blocks.append(_Block(list(c), A0, A1, sink))
+            return
+        a = _alpha(A0)
+        ok = a < -_eps(A0) if A0.size else True
+        if A0.size and not ok:
+            a = max(a, 0.0) if a > -_eps(A0) else a
+        if ok and certify and A0.size:
+            ok = bool(lyapunov_certificate(A0).valid)
+        if cache is not None:
+            cache[key] = (a, ok)
+        self.alpha_const = max(self.alpha_const, a)
+        self.const_ok &= ok
 
     @staticmethod
     def _complement(p: np.ndarray, cls: str) -> np.ndarray:
@@ -466,6 +748,26 @@ def _level_set(sysm: _System, r: float, lo: float, hi: float) -> tuple[Interval,
     )
 
 
+def _lu_if_conditioned(V: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """LU factors of ``V`` if its 1-norm condition number (LAPACK estimate) is at most ``limit``.
+
+    The estimate (``?gecon`` on the LU factors, O(N^2) after the O(N^3) factorization
+    that the caller needs anyway) replaces an SVD; it is within a factor N of the
+    2-norm condition number and only gates the eigenvector-based tests (above the
+    limit the callers fall back to the grid / level set).
+    """
+    V = np.asarray(V, dtype=complex)
+    if not np.isfinite(V).all():
+        return None
+    lu, piv = scipy.linalg.lu_factor(V, check_finite=False)
+    anorm = float(np.abs(V).sum(axis=0).max())
+    (gecon,) = scipy.linalg.get_lapack_funcs(("gecon",), (lu,))
+    rcond, info = gecon(lu, anorm, norm="1")
+    if info != 0 or not rcond > 1.0 / limit:
+        return None
+    return lu, piv
+
+
 def _nyquist_crossings(
     A0: np.ndarray, A1: np.ndarray, r: float, lo: float, hi: float
 ) -> list[float] | None:
@@ -497,10 +799,11 @@ def _nyquist_crossings(
     k_r = math.sqrt(lo * hi)
     Ar = A0 + k_r * A1
     lam, V = np.linalg.eig(Ar)
-    if np.linalg.cond(V) > 1e10:
+    lu = _lu_if_conditioned(V, 1e10)
+    if lu is None:
         return None
     L = W @ V  # q x N
-    R = np.linalg.solve(V, U)  # N x q
+    R = scipy.linalg.lu_solve(lu, U.astype(complex))  # N x q
 
     def G(w: np.ndarray) -> np.ndarray:  # (len(w), q, q)
         inv = 1.0 / ((-r + 1j * w)[:, None] - lam[None, :])
@@ -688,8 +991,12 @@ def _paper_condition(
         D = -M_full[nx_:, nx_:]
         return A, B, C, D
 
+    # the blocks are affine in k (J is linear in the gains): assemble twice, then combine
+    b0 = blocks(0.0)
+    d1 = [x1 - x0 for x0, x1 in zip(b0, blocks(1.0), strict=True)]
+
     def parts(k: float) -> tuple[bool, str, float, float]:
-        A, B, C, D = blocks(k)
+        A, B, C, D = (x0 + k * dx for x0, dx in zip(b0, d1, strict=True))
         S = A + A.T
         Ds = (D + D.T) / 2
         lam_s = float(np.linalg.eigvalsh(S).min()) if S.size else math.inf
@@ -775,6 +1082,7 @@ def synthesize(
     per_edge: bool = False,
     quoted: dict[str, float] | None = None,
     margins: bool = True,
+    use_structure: bool = True,
 ) -> GainsResult:
     """Per-step exact minimal gains, gains to use, certificates and final margins.
 
@@ -795,6 +1103,10 @@ def synthesize(
         or per edge with ``per_edge``).
     quoted : dict, optional
         Edge key -> minimal gain quoted by the paper, shown beside hetform's.
+    use_structure : bool
+        Assemble only the changed components from the incremental SCC structure
+        (:class:`_Structure`; default).  False rebuilds every step's components from
+        scratch (the generic path; for cross-checks).
 
     Returns
     -------
@@ -817,10 +1129,14 @@ def synthesize(
     steps: list[StepGains] = []
     step_intervals: dict[int, Interval] = {}
 
+    struct = _Structure(formation)
+    stx = struct if use_structure else None
     for si, st in enumerate(merge.steps):
         placed = placed + list(st.agents)
+        active = struct.add(st.agents)
         new = list(st.edges)
         dirty = frozenset(st.agents) | {formation.edges[k].tail for k in new}
+        dirty = dirty | {formation.edges[k].tail for k in active}
         missing = [k for k in new if gains[k] is None]
         if missing:
             free = {k: 1.0 for k in missing}
@@ -833,10 +1149,10 @@ def synthesize(
             free = {}
         fixed = {
             k: float(gains[k])  # type: ignore[arg-type]
-            for k in _edges_among(formation, placed)
+            for k in struct.active
             if k not in free
         }
-        sysm = _System(formation, target, placed, fixed, free, unit, cache, dirty)
+        sysm = _System(formation, target, placed, fixed, free, unit, cache, dirty, structure=stx)
         label = f"step {si} ({_names(formation, st.agents)}, {st.case})"
         notes: list[str] = []
         degenerate = _degenerate_step(formation, target, st)
@@ -844,7 +1160,9 @@ def synthesize(
             findings.append(Finding("gains-degenerate", "error", f"{label}: {degenerate}"))
             notes.append(degenerate)
         if not free:
-            done = _System(formation, target, placed, fixed, {}, unit, cache, dirty, True)
+            done = _System(
+                formation, target, placed, fixed, {}, unit, cache, dirty, True, structure=stx
+            )
             a = done.alpha_const
             steps.append(
                 StepGains(
@@ -960,8 +1278,10 @@ def synthesize(
                 )
         a_chosen = certified = None
         if gk is not None:
-            fixed_now = {k: float(gains[k]) for k in _edges_among(formation, placed)}  # type: ignore[arg-type]
-            done = _System(formation, target, placed, fixed_now, {}, unit, cache, dirty, True)
+            fixed_now = {k: float(gains[k]) for k in struct.active}  # type: ignore[arg-type]
+            done = _System(
+                formation, target, placed, fixed_now, {}, unit, cache, dirty, True, structure=stx
+            )
             a_chosen = done.alpha_const
             certified = bool(done.const_ok and a_chosen < 0 and done.n_sinks == 1)
         paper = (
@@ -1066,6 +1386,7 @@ def synthesize(
                 "no gain margins: the final formation is not stable at these gains",
             )
         )
+    skipped: list[int] = []
     if margins and final is not None and final.stable:
         marg = _margins(
             formation,
@@ -1077,7 +1398,19 @@ def synthesize(
             hi,
             step_intervals,
             per_edge or m <= MARGIN_EDGE_LIMIT,
+            stx,
+            skipped,
         )
+        if skipped:
+            findings.append(
+                Finding(
+                    "gains-margins-skipped",
+                    "info",
+                    f"no gain margins for {len(skipped)} edges whose tails lie in a strongly "
+                    f"connected component of more than {MARGIN_BLOCK_LIMIT} coordinates (dense "
+                    "O(b^3) work per margin on it)",
+                )
+            )
         for mg in marg:
             if mg.critical_later:
                 names = ", ".join(formation.edge_key(formation.edges[k]) for k in mg.edges)
@@ -1198,15 +1531,27 @@ def _final_system(
     gains: np.ndarray,
     free: dict[int, float],
     cache: dict[frozenset[int], tuple[float, bool]] | None = None,
+    structure: _Structure | None = None,
 ) -> _System:
     """The final formation with the ``free`` edges' gain as the variable.
 
     ``cache`` lets calls for different edges at the same gains share the blocks
-    that do not contain a free edge's tail.
+    that do not contain a free edge's tail; ``structure`` (every agent placed)
+    avoids rebuilding the components for each call.
     """
     fixed = {k: float(gains[k]) for k in range(formation.m) if k not in free}
     dirty = frozenset(formation.edges[k].tail for k in free)
-    return _System(formation, target, list(range(formation.n)), fixed, free, unit, cache, dirty)
+    return _System(
+        formation,
+        target,
+        list(range(formation.n)),
+        fixed,
+        free,
+        unit,
+        cache,
+        dirty,
+        structure=structure,
+    )
 
 
 def _final_alpha(
@@ -1225,20 +1570,37 @@ def _margins(
     hi: float,
     step_intervals: dict[int, Interval],
     per_edge: bool,
+    structure: _Structure | None = None,
+    skipped: list[int] | None = None,
 ) -> list[Margin]:
-    """For each edge (or step group), the stabilizing interval of its gain, the others fixed."""
+    """For each edge (or step group), the stabilizing interval of its gain, the others fixed.
+
+    With ``structure``, groups whose tails lie in a component of more than
+    :data:`MARGIN_BLOCK_LIMIT` coordinates are not analysed; their edges are
+    appended to ``skipped``.
+    """
     groups: list[list[int]]
     if per_edge:
         groups = [[k] for k in range(formation.m)]
     else:
         groups = [list(s.edges) for s in merge.steps if s.edges]
+    if structure is not None and len(structure.order) == formation.n:
+        big = {c for c, mem in structure.members.items() if 2 * len(mem) > MARGIN_BLOCK_LIMIT}
+        keep = []
+        for grp in groups:
+            if any(structure.comp[formation.edges[k].tail] in big for k in grp):
+                if skipped is not None:
+                    skipped.extend(grp)
+            else:
+                keep.append(grp)
+        groups = keep
     out: list[Margin] = []
     eig_cache: dict = {}  # type: ignore[type-arg]  # one eigendecomposition per block
     block_cache: dict[frozenset[int], tuple[float, bool]] = {}
     for grp in groups:
         k0 = float(gains[grp[0]])
         free = {k: float(gains[k]) / k0 for k in grp}
-        sysm = _final_system(formation, target, unit, gains, free, block_cache)
+        sysm = _final_system(formation, target, unit, gains, free, block_cache, structure)
         fin_or_none = _rank1_margin(sysm, k0, lo, hi, eig_cache) if len(grp) == 1 else None
         if fin_or_none is None:
             ivs = _level_set(sysm, 0.0, lo, hi)
@@ -1286,16 +1648,25 @@ def _rank1_margin(
     if np.abs(A1 - np.outer(bvec, cvec)).max() > 1e-10 * abs(A1[i, j]):
         return None
     A_star = blk.A0 + k0 * A1
-    key = (A_star.shape, A_star.tobytes())
-    if eig_cache is not None and key in eig_cache:
-        lam, V, Vinv = eig_cache[key]
+    # A* is the same final block for every edge of the block (up to the rounding of
+    # moving the edge's term between A0 and k0 A1): one eigendecomposition per block,
+    # reused when the cached matrix agrees to RANK1_REUSE_RTOL
+    key = (A_star.shape, tuple(blk.agents))
+    hit = eig_cache.get(key) if eig_cache is not None else None
+    if hit is not None and np.abs(hit[3] - A_star).max() <= RANK1_REUSE_RTOL * max(
+        float(np.abs(A_star).max()), 1e-300
+    ):
+        lam, V, Vinv = hit[:3]
     else:
         lam, V = np.linalg.eig(A_star)
-        if np.max(lam.real) >= 0 or np.linalg.cond(V) > 1e10:
+        if np.max(lam.real) >= 0:
             return None
-        Vinv = np.linalg.inv(V)
+        lu = _lu_if_conditioned(V, 1e10)
+        if lu is None:
+            return None
+        Vinv = scipy.linalg.lu_solve(lu, np.eye(V.shape[0], dtype=complex))
         if eig_cache is not None:
-            eig_cache[key] = (lam, V, Vinv)
+            eig_cache[key] = (lam, V, Vinv, A_star)
     coeff = (cvec @ V) * (Vinv @ bvec)
 
     def G(w: np.ndarray) -> np.ndarray:

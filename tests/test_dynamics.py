@@ -591,3 +591,53 @@ def test_large_systems_warn(monkeypatch):
     f = random_rigid(np.random.default_rng(0), 3)
     with pytest.warns(dyn.HetformWarning, match="dense O"):
         dyn.reduced_matrix(f, f.sketch(), None)
+
+
+# ------------------------------------------------ block-triangular path (SCC blocks)
+@pytest.mark.parametrize("n, seed", [(5, 1), (12, 2), (30, 3)])
+def test_block_stability_matches_dense(n, seed):
+    from hetform.dynamics import block_stability
+    from hetform.generate import grow
+
+    f = grow(n, seed=seed, gains=1.0)
+    p = f.sketch()
+    d = stability(f, p, structure="dense")
+    b = block_stability(f, p)
+    assert b is not None and b.evidence == "blocks"
+    # the spectrum of the triangular reduced matrix is the union of its blocks' spectra
+    wd = np.sort_complex(np.array(d.eigenvalues))
+    wb = np.sort_complex(np.array(b.eigenvalues))
+    assert wd.shape == wb.shape
+    assert np.allclose(wd, wb, rtol=1e-9, atol=1e-9 * np.abs(wd).max())
+    assert (d.stable, d.certified) == (b.stable, b.certified) == (True, True)
+    assert all(c.valid for c in b.block_certificates)
+    assert [m.agents for m in d.slowest_modes] == [m.agents for m in b.slowest_modes]
+
+
+def test_block_certificate_composed_is_a_certificate_of_the_whole():
+    # the block-diagonal P of the blocks' certificates is not one of the triangular whole
+    # in general: A = [[-1, 10], [0, -1]] has P_i = 1/2 per block, and P = I/2 fails
+    import scipy.sparse
+
+    from hetform.dynamics import _components, _triangular, block_stability
+    from hetform.generate import grow
+    from hetform.rigidity import trivial_basis
+
+    A = np.array([[-1.0, 10.0], [0.0, -1.0]])
+    assert not check_certificate(A, 0.5 * np.eye(2)).ok
+    f = grow(5, seed=1, gains=1.0)
+    b = block_stability(f, f.sketch())
+    assert b is not None and b.certificate is not None
+    # re-check the composed P independently on the triangular matrix, and that the
+    # triangular matrix has the dense reduced matrix's spectrum
+    blocks, _ = _components(f)
+    J = scipy.sparse.csr_array(jacobian(f, f.sketch(), None, sparse=True))
+    S = blocks[-1]
+    TS = trivial_basis(f.sketch()[S], f.formation_class)
+    QS = np.linalg.qr(TS, mode="complete")[0][:, TS.shape[1] :]
+    At = _triangular(J, f.sketch(), blocks, QS, TS, f.formation_class)
+    assert check_certificate(At, b.certificate.P).ok
+    L = At.T @ b.certificate.P + b.certificate.P @ At
+    assert np.linalg.eigvalsh(0.5 * (L + L.T)).max() < 0
+    dense = np.sort_complex(np.linalg.eigvals(reduced_matrix(f, f.sketch(), None).A))
+    assert np.allclose(np.sort_complex(scipy.linalg.eigvals(At)), dense, atol=1e-10)

@@ -59,3 +59,16 @@ def test_cli_generate_rejects_one_agent(tmp_path):
     r = CliRunner().invoke(app, ["generate", "--agents", "1", "-o", str(tmp_path / "x.yaml")])
     assert r.exit_code == 2
     assert not (tmp_path / "x.yaml").exists()
+
+
+def test_local_step_checker_keeps_every_step_certified():
+    # the generator checks each step on the changed component only; the generic
+    # (whole sub-formation) path of certify_steps must agree that every step is stable
+    from hetform.dynamics import edge_blocks  # noqa: F401  (same layer as the checker)
+    from hetform.structure import merge_order
+    from hetform.synthesis import certify_steps
+
+    f = grow(40, seed=3, interconnection_share=0.6, gains=1.0)
+    steps = certify_steps(f, f.sketch(), merge_order(f), [1.0] * f.m)
+    assert steps and all(s.certified for s in steps)
+    assert any(s.case != "unilateral" for s in steps)

@@ -1288,3 +1288,70 @@ def test_f_limit_is_abs_sin():
 
     assert fmu(1e-12) == pytest.approx(abs(math.sin(t1)), rel=1e-9)
     assert fmu(1e-12) != pytest.approx(math.sin(t1) ** 2, rel=1e-2)
+
+
+# --------------------------------------- incremental components (the fast path)
+@pytest.mark.parametrize("n, seed", [(20, 1), (45, 2)])
+def test_incremental_components_and_fast_blocks_match_the_generic_path(n, seed):
+    import networkx as nx
+
+    from hetform.dynamics import edge_blocks
+    from hetform.generate import grow
+    from hetform.structure import merge_order
+    from hetform.synthesis import _Structure, _System
+
+    f = grow(n, seed=seed, interconnection_share=0.5, gains=1.0)
+    target = f.sketch()
+    merge = merge_order(f)
+    unit = edge_blocks(f, target, np.ones(f.m))
+    st = _Structure(f)
+    placed: list[int] = []
+    for step in merge.steps:
+        placed += list(step.agents)
+        st.add(step.agents)
+        g = nx.DiGraph()
+        g.add_nodes_from(placed)
+        g.add_edges_from((e.tail, e.head) for e in f.edges if e.tail in placed and e.head in placed)
+        expect = {frozenset(c) for c in nx.strongly_connected_components(g)}
+        assert set(st.key.values()) == expect
+        free = {k: 1.0 for k in step.edges}
+        fixed = {k: 1.0 for k in st.active if k not in free}
+        dirty = frozenset(step.agents)
+        fast = _System(f, target, placed, fixed, free, unit, {}, dirty, structure=st)
+        slow = _System(f, target, placed, fixed, free, unit, {}, dirty)
+        for k in (1e-2, 1.0, 37.0):
+            assert fast.alpha(k) == pytest.approx(slow.alpha(k), rel=1e-12, abs=1e-13)
+        assert fast.n_sinks == slow.n_sinks == 1
+
+
+@pytest.mark.parametrize("n, seed", [(14, 2)])
+def test_synthesize_fast_path_matches_the_generic_path(n, seed):
+    # the incremental-component path against the rebuild-everything path: the same
+    # intervals (to 1e-9 relative: both refine to ROOT_RTOL), gains, verdicts, margins
+    from hetform.generate import grow
+    from hetform.structure import merge_order
+
+    f = grow(n, seed=seed, interconnection_share=0.5)
+    p, mer = f.sketch(), merge_order(f)
+    a = synthesize(f, p, mer)
+    b = synthesize(f, p, mer, use_structure=False)
+    assert a.certified == b.certified
+    for sa, sb in zip(a.steps, b.steps, strict=True):
+        assert (sa.certified, sa.min_gain_status, sa.gain_source) == (
+            sb.certified,
+            sb.min_gain_status,
+            sb.gain_source,
+        )
+        assert len(sa.stabilizing_intervals) == len(sb.stabilizing_intervals)
+        for ia, ib in zip(sa.stabilizing_intervals, sb.stabilizing_intervals, strict=True):
+            for x, y in ((ia.low, ib.low), (ia.high, ib.high)):
+                assert (x is None) == (y is None)
+                if x is not None:
+                    assert x == pytest.approx(y, rel=1e-9)
+        assert sa.gain == pytest.approx(sb.gain, rel=1e-9)
+    assert len(a.margins) == len(b.margins)
+    for ma, mb in zip(a.margins, b.margins, strict=True):
+        for x, y in ((ma.final.low, mb.final.low), (ma.final.high, mb.final.high)):
+            assert (x is None) == (y is None)
+            if x is not None:
+                assert x == pytest.approx(y, rel=1e-6)
