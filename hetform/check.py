@@ -14,9 +14,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hetform.dynamics import Stability, stability
-from hetform.model import Finding, Formation
+from hetform.model import DISTANCE, Finding, Formation
 from hetform.pebble import GenericRigidity, generic_rigidity
-from hetform.rigidity import InfinitesimalRigidity, infinitesimal_rigidity, rigidity_matrix
+from hetform.rigidity import (
+    MAX_DENSE_AGENTS,
+    InfinitesimalRigidity,
+    infinitesimal_rigidity,
+    rigidity_matrix,
+    sparse_singular_values,
+)
 from hetform.shape import LSQ_STARTS, ShapeResult, realize
 from hetform.spec import load_spec, load_spec_text
 from hetform.structure import MergeResult, Persistence, merge_order, persistence
@@ -27,6 +33,15 @@ RANK_TOL = 1e-9
 #: A rigid shape whose smallest singular value is below this fraction of the
 #: largest is reported as close to degenerate (slow modes, large gains needed).
 NEAR_DEGENERATE_RTOL = 1e-2
+#: Largest formation whose rank at the target shape ``check`` computes by a dense SVD
+#: (all singular values, exact); above it the rank follows from the shape's
+#: construction order (:func:`hetform.rigidity.construction_rank`, O(m)) with sparse
+#: estimates of the extreme singular values, and only without a construction order
+#: from the dense SVD again, up to :data:`hetform.rigidity.MAX_DENSE_AGENTS` agents.
+DENSE_RANK_AGENTS = 200
+#: Largest formation for which ``check`` also certifies the stability of every
+#: enumerated realization other than the selected one (each is a full analysis).
+REALIZATION_STABILITY_AGENTS = 500
 
 STATUS_CERTIFIED = "certified"
 STATUS_FAILED = "failed"
@@ -91,6 +106,21 @@ def check_formation(
     -------
     FileReport
         ``status`` is ``failed`` when any finding has severity ``error``.
+
+    Notes
+    -----
+    Complexity for a formation with a construction order (every agent joining
+    with two constraints, e.g. one given by ``merge:``): ``O(n + m)`` per stage
+    -- generic rigidity by the merge-order certificate
+    (:func:`hetform.pebble.merge_independent`; else the global pebble game,
+    ``O(n m)`` worst case), realizations by one intersection per agent with
+    an enumeration capped at ``hetform.shape.ENUMERATION_WORK`` positions,
+    the rank at the shape by the construction
+    (:func:`hetform.rigidity.construction_rank`) above
+    :data:`DENSE_RANK_AGENTS` agents (dense SVD below), the extreme singular
+    values by a fill-free sparse LU and Lanczos (``O(m)`` per iteration),
+    persistence and the merge steps locally.  Stability (when the spec has
+    gains) is :mod:`hetform.dynamics`'.
     """
     findings: list[Finding] = []
     gen = generic_rigidity(formation)
@@ -100,9 +130,9 @@ def check_formation(
     findings.extend(f for f in shape.findings if gen.rigid or f.rule != "shape-method")
     inf = None
     if shape.positions is not None:
-        inf = infinitesimal_rigidity(formation, shape.positions, rank_tol=rank_tol)
-    findings.extend(_rigidity_findings(formation, gen, inf, shape.positions))
-    per = persistence(formation)
+        inf = _infinitesimal(formation, gen, shape, rank_tol, findings)
+    findings.extend(_rigidity_findings(formation, gen, inf, shape.positions, shape.order))
+    per = persistence(formation, generic=gen)
     findings.extend(_persistence_findings(formation, gen, per))
     mer = merge_order(formation)
     findings.extend(mer.findings)
@@ -122,6 +152,68 @@ def check_formation(
         realization_stability=per_real,
         step_stability=steps,
     )
+
+
+def _infinitesimal(
+    formation: Formation,
+    gen: GenericRigidity,
+    shape: ShapeResult,
+    rank_tol: float,
+    findings: list[Finding],
+) -> InfinitesimalRigidity | None:
+    """Rank at the target shape: dense SVD when small, else by the construction order.
+
+    Without a construction order above the dense limit the rank is not
+    computed (a warning says so): None.
+    """
+    assert shape.positions is not None
+    n = formation.n
+    if n <= DENSE_RANK_AGENTS:
+        return infinitesimal_rigidity(formation, shape.positions, rank_tol=rank_tol, generic=gen)
+    if shape.order and len(shape.order) == n:
+        return infinitesimal_rigidity(
+            formation,
+            shape.positions,
+            rank_tol=rank_tol,
+            method="construction",
+            order=shape.order,
+            generic=gen,
+        )
+    if n <= MAX_DENSE_AGENTS:
+        return infinitesimal_rigidity(
+            formation, shape.positions, rank_tol=rank_tol, method="svd", generic=gen
+        )
+    findings.append(
+        Finding(
+            "rigidity-shape-unchecked",
+            "warning",
+            f"the rank of the rigidity matrix at the target shape was not computed: {n} agents "
+            f"is above the dense limit of {MAX_DENSE_AGENTS} and the formation has no "
+            "construction order (each agent joining with two constraints); only generic "
+            "rigidity was checked, so a degenerate target shape would go unnoticed",
+        )
+    )
+    return None
+
+
+def _gains_at(
+    formation: Formation, gains: list[float], target: np.ndarray, q: np.ndarray
+) -> list[float]:
+    """Gains under which ``stability(formation, q, .)`` is the real closed loop linearized at
+    the realization ``q``.
+
+    The bearing law's scale ``|z*|`` is a constant of the controller taken from the designed
+    target (docs/theory.md sec. 1), while ``stability(formation, q, ...)`` takes it from
+    ``q``; at ``q`` a bearing edge's block is ``k |z*_target| / |z_q| (I - g g^T)``, i.e. gain
+    ``k |z*_target| / |z_q|`` with ``q``'s own lengths (sec. 14.1).
+    """
+    out = list(gains)
+    for i, e in enumerate(formation.edges):
+        if e.kind != DISTANCE:
+            out[i] = gains[i] * float(
+                np.linalg.norm(target[e.head] - target[e.tail]) / np.linalg.norm(q[e.head] - q[e.tail])
+            )
+    return out
 
 
 def _stability(
@@ -150,9 +242,13 @@ def _stability(
                 + ". Run `hetform gains` for the stabilizing gains",
             )
         )
+    # above REALIZATION_STABILITY_AGENTS the other realizations are not analysed (empty)
     per_real = tuple(
-        stab if k == shape.selected else stability(formation, p, gains, certify=False)
+        stab
+        if k == shape.selected
+        else stability(formation, p, _gains_at(formation, gains, shape.positions, p), certify=False)
         for k, p in enumerate(shape.realizations)
+        if formation.n <= REALIZATION_STABILITY_AGENTS
     )
     unstable = [k for k, s in enumerate(per_real) if not s.stable]
     if unstable and shape.count > 1:
@@ -217,6 +313,7 @@ def _rigidity_findings(
     gen: GenericRigidity,
     inf: InfinitesimalRigidity | None,
     positions: np.ndarray | None = None,
+    order: tuple[int, ...] = (),
 ) -> list[Finding]:
     out: list[Finding] = []
     cls = formation.formation_class
@@ -267,7 +364,7 @@ def _rigidity_findings(
                 f"{NEAR_DEGENERATE_RTOL:g}); expect a slow mode and little robustness. "
                 + (
                     f"The softest motion moves mostly {near}"
-                    if (near := _near(formation, inf, positions))
+                    if (near := _near(formation, inf, positions, order))
                     else ""
                 ),
             )
@@ -284,16 +381,35 @@ def _rigidity_findings(
     return out
 
 
-def _near(formation: Formation, inf: InfinitesimalRigidity, positions: np.ndarray) -> str:
+def _near(
+    formation: Formation,
+    inf: InfinitesimalRigidity,
+    positions: np.ndarray,
+    order: tuple[int, ...] = (),
+) -> str:
     """The agents that move most in the softest non-trivial motion of the shape.
 
     That is the right singular vector of the rigidity matrix for its smallest
-    non-zero singular value (dense SVD: only for formations up to 500 agents).
+    non-zero singular value: from the sparse estimate when there is one (or
+    when a construction order makes it cheap), else a dense SVD (only for
+    formations up to 500 agents).
     """
-    if formation.n > 500:
+    est = None
+    if inf.softest_motion is None and order and len(order) == formation.n:
+        est = sparse_singular_values(formation, positions, order, k=1)
+    if inf.softest_motion is not None:
+        v = np.asarray(inf.softest_motion)
+    elif (
+        est is not None
+        and inf.smallest_nonzero is not None
+        and abs(est.smallest[-1] - inf.smallest_nonzero) <= 1e-6 * est.smallest[-1]
+    ):
+        v = est.softest
+    elif formation.n > 500:
         return ""
-    _, _, vt = np.linalg.svd(rigidity_matrix(formation, positions))
-    v = vt[inf.rank - 1]
+    else:
+        _, _, vt = np.linalg.svd(rigidity_matrix(formation, positions))
+        v = vt[inf.rank - 1]
     v = v - np.tile(v.reshape(-1, 2).mean(axis=0), formation.n)  # drop the translation part
     w = np.hypot(v[0::2], v[1::2])
     top = np.argsort(w)[::-1][:2]
@@ -367,7 +483,11 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
         "rank_tol": None if inf is None else float(inf.rank_tol),
         "smallest_singular_values": None
         if inf is None
-        else [float(s) for s in inf.singular_values[-min(3, len(inf.singular_values)) :]],
+        else [float(s) for s in inf.singular_values[-min(3, len(inf.singular_values)) :]]
+        if inf.method == "svd"
+        else [float(s) for s in inf.smallest_singular_values],
+        "rank_method": None if inf is None else inf.method,
+        "singular_value_method": None if inf is None else inf.singular_value_method,
         "motions": [] if inf is None else [m.description for m in inf.motions],
     }
     d["persistence"] = {

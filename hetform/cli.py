@@ -17,6 +17,7 @@ import typer
 from rich.console import Console
 
 from hetform import __version__
+from hetform._yaml import read_limited
 from hetform.batch import check_sources, gather_sources
 from hetform.check import (
     STATUS_CERTIFIED,
@@ -24,6 +25,7 @@ from hetform.check import (
     gains_path,
 )
 from hetform.config import ConfigError, find_config, load_config
+from hetform.draw import LABELS_MAX_AGENTS, draw_spec_formation, output_format
 from hetform.errors import HetformError, UsageError
 from hetform.formats import (
     ALL_RULES,
@@ -37,11 +39,13 @@ from hetform.formats import (
 from hetform.generate import grow
 from hetform.report import (
     gains_markdown,
+    print_findings,
     render_gains_json,
     render_gains_text,
     render_json,
     render_text,
 )
+from hetform.spec import load_spec
 from hetform.writespec import formation_yaml, write_spec, write_text_atomic
 
 EXIT_OK, EXIT_FINDINGS, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
@@ -96,10 +100,12 @@ class CheckFormat(str, Enum):
     junit = "junit"
 
 
-def _read_stdin() -> bytes:
-    """Standard input as bytes (decoded later exactly as a file is)."""
+def _read_stdin() -> bytes | None:
+    """Standard input as bytes (decoded later exactly as a file is); None when too large."""
     stream = getattr(sys.stdin, "buffer", None)
-    return stream.read() if stream is not None else sys.stdin.read().encode("utf-8")
+    if stream is None:
+        stream = io.BytesIO(sys.stdin.read().encode("utf-8"))
+    return read_limited(stream)
 
 
 def _plain_text(reports: list[FileReport], details: bool) -> str:
@@ -120,7 +126,7 @@ def check(
         None,
         "--format",
         "-f",
-        help="Output format [default: github when GITHUB_ACTIONS=true, else text].",
+        help="Output format (default: github when GITHUB_ACTIONS=true, else text).",
         show_default=False,
     ),
     brief: bool = typer.Option(False, "--brief", "-b", help="Only verdict lines and findings."),
@@ -137,8 +143,8 @@ def check(
     config_file: Path | None = typer.Option(
         None,
         "--config",
-        help="Severities and ignores from this TOML file [default: .hetform.toml or "
-        "pyproject.toml [tool.hetform], searched from the current folder upwards].",
+        help="Severities and ignores from this TOML file (default: .hetform.toml or "
+        "pyproject.toml \\[tool.hetform], searched from the current folder upwards).",
         show_default=False,
     ),
     jobs: int = typer.Option(
@@ -234,6 +240,9 @@ def gains(
     per_edge: bool = typer.Option(
         False, "--per-edge", help="With --maximize-rate: one gain per edge, not per step."
     ),
+    with_robustness: bool = typer.Option(
+        False, "--robustness", help="With --report: append the sensing-mode robustness section."
+    ),
 ) -> None:
     """Per merge step: exact minimal gain, the paper's bound, gains to use, certificates, margins."""
     if gain_range is not None and not (0 < gain_range[0] < gain_range[1]):
@@ -259,7 +268,10 @@ def gains(
         render_gains_text([g], _console())
     try:
         if report is not None:
-            write_text_atomic(gains_markdown(g), report)
+            md = gains_markdown(g)
+            if with_robustness and g.check.formation is not None:
+                md += _robustness_section(g.check.formation)
+            write_text_atomic(md, report)
         if write is not None and g.result is not None:
             write_spec(
                 spec.read_text(encoding="utf-8-sig"),
@@ -310,6 +322,443 @@ def generate(
         _err(f"{out}: cannot write: {exc.strerror or exc}")
         raise typer.Exit(EXIT_USAGE) from None
     typer.echo(f"{out}: {f.n} agents, {f.m} edges, {len(f.merge or ())} merge steps")
+
+
+@app.command()
+def draw(
+    spec: Path = typer.Argument(..., help="The spec file."),
+    out: Path = typer.Option(..., "--output", "-o", help="The picture: .png, .svg or .pdf."),
+    title: str | None = typer.Option(
+        None, "--title", help="Title (default: name, size, class, leader structure)."
+    ),
+    labels: bool | None = typer.Option(
+        None,
+        "--labels/--no-labels",
+        help="Agent ids, edge constraints and merge steps (default: on up to "
+        f"{LABELS_MAX_AGENTS} agents).",
+        show_default=False,
+    ),
+) -> None:
+    """Draw the formation: agents by sensing, edges as labelled arrows, leaders, merge steps."""
+    try:
+        output_format(out)
+        loaded = load_spec(spec) if spec.is_file() else None
+    except ValueError as exc:
+        _err(str(exc))
+        raise typer.Exit(EXIT_USAGE) from None
+    except OSError as exc:
+        _err(f"{spec}: cannot read: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    if loaded is None:
+        _err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
+        raise typer.Exit(EXIT_USAGE)
+    if loaded.formation is None or not loaded.ok:
+        print_findings(_console(), str(spec), loaded.findings)
+        raise typer.Exit(EXIT_FINDINGS)
+    f = loaded.formation
+    try:
+        info, source = draw_spec_formation(f, out, title=title, labels=labels)
+    except OSError as exc:
+        _err(f"{out}: cannot write: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    if source != "realization":
+        _err(f"note: {spec} has no realization; drew the {source} positions instead")
+    typer.echo(f"{out}: drawn {f.n} agents, {f.m} edges ({info.width_px} x {info.height_px} px)")
+
+
+# ---- simulate / equilibria (issue 4)
+def _dynamics_spec(spec: Path):  # type: ignore[no-untyped-def]
+    """Load a spec for simulation: (formation, shape) or exit 2 with a clear message."""
+    from hetform import report as _report
+    from hetform.dynamics import resolve_gains
+    from hetform.shape import realize
+    from hetform.spec import load_spec as _load
+
+    if not spec.is_file():
+        _err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
+        raise typer.Exit(EXIT_USAGE)
+    try:
+        loaded = _load(spec)
+    except OSError as exc:
+        _err(f"{spec}: cannot read: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    if loaded.formation is None or not loaded.ok:
+        _report.print_findings(Console(stderr=True, soft_wrap=True), str(spec), loaded.findings)
+        raise typer.Exit(EXIT_USAGE)
+    f = loaded.formation
+    missing = [f.edge_key(e) for e in f.edges if e.gain is None]
+    if missing:
+        more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+        _err(
+            f"{spec}: edge(s) {', '.join(missing[:3])}{more} have no gain; run `hetform gains "
+            f"{spec} --write-spec OUT.yaml` to fill in certified gains, then use OUT.yaml"
+        )
+        raise typer.Exit(EXIT_USAGE)
+    try:
+        resolve_gains(f, None)
+    except ValueError as exc:
+        _err(f"{spec}: {exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    shape = realize(f)
+    if shape.positions is None:
+        _err(
+            f"{spec}: the constraints have no realization, so there is no target shape to "
+            "simulate towards; see `hetform check`"
+        )
+        raise typer.Exit(EXIT_USAGE)
+    return f, shape
+
+
+def _progress_cb(label: str):  # type: ignore[no-untyped-def]
+    """A rich progress bar on stderr (only on a terminal) and its callback."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    con = Console(stderr=True)
+    prog = Progress(
+        TextColumn(label),
+        BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"),
+        TimeRemainingColumn(),
+        console=con,
+        transient=True,
+        disable=not con.is_terminal,
+    )
+    task = prog.add_task(label, total=1.0)
+
+    def cb(done: float, total: float) -> None:
+        prog.update(task, completed=done / total if total else 1.0)
+
+    return prog, cb
+
+
+def _emit(text: str | None, output: Path | None, render) -> None:  # type: ignore[no-untyped-def]
+    """Write ``text`` (or the rich rendering) to ``output`` atomically, or to stdout."""
+    if text is None:
+        if output is None:
+            render(_console())
+            return
+        buf = io.StringIO()
+        render(Console(file=buf, highlight=False, soft_wrap=True, width=100, color_system=None))
+        text = buf.getvalue()
+    if output is None:
+        sys.stdout.write(text)
+        return
+    try:
+        write_text_atomic(text, output)
+    except OSError as exc:
+        _err(f"{output}: cannot write: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+
+
+class StartFrom(str, Enum):
+    target = "target"
+    sketch = "sketch"
+
+
+@app.command()
+def simulate(
+    spec: Path = typer.Argument(..., help="The spec file (every edge needs a gain)."),
+    perturb: float | None = typer.Option(
+        None,
+        "--perturb",
+        min=0.0,
+        help="Perturbation SIGMA added to every coordinate, N(0, (SIGMA x diameter)^2): "
+        "relative to the target shape's diameter (largest extent) [default: 0.05, or 0 with "
+        "--from sketch / --initial].",
+        show_default=False,
+    ),
+    runs: int | None = typer.Option(
+        None,
+        "--runs",
+        "-n",
+        min=1,
+        help="Number of runs [default: 20, or 1 with --from sketch / --initial].",
+        show_default=False,
+    ),
+    seed: int = typer.Option(0, "--seed", help="Random seed (same seed, same numbers)."),
+    start: StartFrom = typer.Option(
+        StartFrom.target,
+        "--from",
+        help="Start from the target shape (perturbed) or the spec's sketch positions.",
+    ),
+    initial: Path | None = typer.Option(
+        None, "--initial", help="Initial positions: YAML or JSON mapping agent id -> [x, y]."
+    ),
+    sweep_list: str | None = typer.Option(
+        None,
+        "--sweep",
+        help="Basin estimate: comma-separated SIGMAs (e.g. 0.05,0.1,0.2) or `auto` "
+        "(0.001,0.002,0.005,...,0.5,1); --runs runs per SIGMA.",
+        show_default=False,
+    ),
+    t_end: float | None = typer.Option(
+        None,
+        "--t-end",
+        min=0.0,
+        help="Horizon [default: 20 / certified decay rate, capped at 1e4 / smallest gain].",
+        show_default=False,
+    ),
+    tol: float = typer.Option(
+        1e-3,
+        "--tol",
+        min=0.0,
+        help="Converged when every constraint error (relative distance, unit-bearing "
+        "difference) is at most this.",
+    ),
+    fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Write the report to this file (atomically)."
+    ),
+    plot: Path | None = typer.Option(
+        None,
+        "--plot",
+        help="Trajectories (up to 10 runs; with --sweep: the basin) as .png, .svg or .pdf.",
+    ),
+) -> None:
+    """Integrate the nonlinear closed loop; classify each run; --sweep estimates the basin."""
+    import json
+
+    from hetform import report as _report
+    from hetform import simulate as _sim
+    from hetform.draw import plot_basin, plot_trajectories
+    from hetform.errors import SpecError
+
+    if plot is not None:
+        try:
+            output_format(plot)
+        except ValueError as exc:
+            _err(str(exc))
+            raise typer.Exit(EXIT_USAGE) from None
+    f, shape = _dynamics_spec(spec)
+    target = shape.positions
+    base = None
+    if initial is not None:
+        try:
+            base = _sim.load_initial(str(initial), initial.read_text(encoding="utf-8-sig"), f)
+        except (OSError, UnicodeDecodeError) as exc:
+            _err(f"{initial}: cannot read: {getattr(exc, 'strerror', None) or exc}")
+            raise typer.Exit(EXIT_USAGE) from None
+        except SpecError as exc:
+            _err(str(exc))
+            raise typer.Exit(EXIT_USAGE) from None
+    elif start is StartFrom.sketch:
+        base = f.sketch()
+        if base is None:
+            _err(f"{spec}: --from sketch needs a position for every agent in the spec")
+            raise typer.Exit(EXIT_USAGE)
+    sigma = perturb if perturb is not None else (0.05 if base is None else 0.0)
+    n_runs = runs if runs is not None else (20 if base is None else 1)
+    if sweep_list is not None:
+        try:
+            sigmas = (
+                list(_sim.DEFAULT_SIGMAS)
+                if sweep_list.strip() == "auto"
+                else [float(x) for x in sweep_list.split(",") if x.strip()]
+            )
+            if not sigmas or any(not (s >= 0) for s in sigmas):
+                raise ValueError
+        except ValueError:
+            _err(
+                f"--sweep {sweep_list!r}: write comma-separated non-negative numbers, e.g. "
+                "--sweep 0.05,0.1,0.2, or --sweep auto"
+            )
+            raise typer.Exit(EXIT_USAGE) from None
+        prog, cb = _progress_cb("sweep")
+        with prog:
+            sw = _sim.sweep(
+                f,
+                sigmas,
+                runs=n_runs,
+                seed=seed,
+                target=target,
+                shape=shape,
+                progress=cb,
+                t_end=t_end,
+                tol=tol,
+            )
+        _emit(
+            json.dumps(sw.to_dict(f), indent=2, allow_nan=False) + "\n"
+            if fmt is Format.json
+            else None,
+            output,
+            lambda con: _report.render_sweep_text(str(spec), sw, con),
+        )
+        if plot is not None:
+            plot_basin(sw.sigmas, sw.fractions, plot, title=f"{f.name}: basin estimate")
+        certain = sw.largest_certain is not None and sw.largest_certain >= max(sigmas)
+        raise typer.Exit(EXIT_OK if certain else EXIT_FINDINGS)
+    assert target is not None
+    X0 = _sim.perturbed_starts(target if base is None else base, sigma, n_runs, seed)
+    prog, cb = _progress_cb("simulate")
+    with prog:
+        res = _sim.simulate(
+            f,
+            X0,
+            target=target,
+            shape=shape,
+            sigma=sigma,
+            seed=seed,
+            record=10 if plot is not None else 0,
+            progress=cb,
+            t_end=t_end,
+            tol=tol,
+        )
+    _emit(
+        _report.simulate_json(res, f) if fmt is Format.json else None,
+        output,
+        lambda con: _report.render_simulate_text(str(spec), res, f, con),
+    )
+    if plot is not None:
+        plot_trajectories(
+            f,
+            target,
+            list(res.trajectories),
+            plot,
+            title=f"{f.name}: {len(res.trajectories)} run(s)",
+        )
+    ok = all(r.outcome == "desired" for r in res.runs)
+    raise typer.Exit(EXIT_OK if ok else EXIT_FINDINGS)
+
+
+@app.command()
+def equilibria(
+    spec: Path = typer.Argument(..., help="The spec file (every edge needs a gain)."),
+    starts: int = typer.Option(64, "--starts", min=0, help="Random starts of the root finder."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (same seed, same result)."),
+    fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Write the report to this file (atomically)."
+    ),
+) -> None:
+    """Equilibria and moving formations of the closed loop: kind, violated constraints, stability.
+
+    Exit 1 when a configuration other than the desired shape is attractive (or the
+    desired shape is not stable), else 0.
+    """
+    from hetform import report as _report
+    from hetform.equilibria import find_equilibria
+
+    f, shape = _dynamics_spec(spec)
+    prog, cb = _progress_cb("equilibria")
+    with prog:
+        res = find_equilibria(
+            f,
+            shape.positions,
+            starts=starts,
+            seed=seed,
+            shape=shape,
+            callback=lambda d, t: cb(float(d), float(t)),
+        )
+    _emit(
+        _report.equilibria_json(res, f) if fmt is Format.json else None,
+        output,
+        lambda con: _report.render_equilibria_text(str(spec), res, f, con),
+    )
+    bad = any(e.kind != "desired" and e.stable for e in res.equilibria)
+    desired_ok = any(e.kind == "desired" and e.stable for e in res.equilibria)
+    raise typer.Exit(EXIT_FINDINGS if bad or not desired_ok else EXIT_OK)
+
+
+# ---- robustness (issue 7)
+class RobustFormat(str, Enum):
+    text = "text"
+    json = "json"
+    markdown = "markdown"
+
+
+def _robust_formation(spec: Path):  # type: ignore[no-untyped-def]
+    """Load a spec for ``robustness``, or exit 2 naming the file (and line:col of each finding)."""
+    from hetform.report import print_findings
+    from hetform.spec import load_spec
+
+    if not spec.is_file():
+        _err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
+        raise typer.Exit(EXIT_USAGE)
+    try:
+        loaded = load_spec(spec)
+    except OSError as exc:
+        _err(f"{spec}: cannot read: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    if loaded.formation is None or not loaded.ok:
+        print_findings(Console(stderr=True, soft_wrap=True), str(spec), loaded.findings)
+        raise typer.Exit(EXIT_USAGE)
+    return loaded.formation
+
+
+def _robustness_section(formation) -> str:  # type: ignore[no-untyped-def]
+    """The robustness section appended to ``gains --report --robustness``."""
+    from hetform.report import robustness_markdown
+    from hetform.robustness import RobustnessError
+    from hetform.robustness import robustness as analyse
+
+    try:
+        return "\n" + robustness_markdown(analyse(formation), standalone=False)
+    except RobustnessError as exc:
+        return f"\n## Sensing-mode robustness\n\nNot evaluated: {exc}\n"
+
+
+@app.command()
+def robustness(
+    spec: Path = typer.Argument(..., help="The spec file."),
+    fmt: RobustFormat = typer.Option(RobustFormat.text, "--format", "-f", help="Output format."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Write the report to this file (atomically), not stdout."
+    ),
+    exhaustive_limit: int = typer.Option(
+        12, "--exhaustive-limit", min=0, max=16, help="Evaluate all 2^n assignments up to this n."
+    ),
+    samples: int = typer.Option(
+        200, "--samples", min=0, help="Beyond the limit: random assignments besides singles/pairs."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of the random sample."),
+    require_safe: bool = typer.Option(
+        False, "--require-safe", help="Exit 1 unless the spec and every single switch are safe."
+    ),
+) -> None:
+    """May each agent switch between distance and bearing sensing? Singles, pairs, all, merge."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from hetform.report import render_robustness_text, robustness_json, robustness_markdown
+    from hetform.robustness import RobustnessError
+    from hetform.robustness import robustness as analyse
+
+    f = _robust_formation(spec)
+    con = Console(stderr=True)
+    prog = Progress(
+        TextColumn("assignments"), BarColumn(), MofNCompleteColumn(), console=con,
+        transient=True, disable=not con.is_terminal,
+    )  # fmt: skip
+    task = prog.add_task("assignments", total=None)
+    try:
+        with prog:
+            res = analyse(
+                f, exhaustive_limit=exhaustive_limit, samples=samples, seed=seed,
+                progress=lambda done, total: prog.update(task, completed=done, total=total),
+            )  # fmt: skip
+    except RobustnessError as exc:
+        _err(str(exc))
+        raise typer.Exit(EXIT_FINDINGS) from None
+    if fmt is RobustFormat.json:
+        text = robustness_json(res)
+    elif fmt is RobustFormat.markdown:
+        text = robustness_markdown(res)
+    elif output is not None:
+        buf = io.StringIO()
+        render_robustness_text(res, Console(file=buf, width=100, color_system=None))
+        text = buf.getvalue()
+    else:
+        text = ""
+        render_robustness_text(res, _console())
+    if output is not None:
+        try:
+            write_text_atomic(text, output)
+        except OSError as exc:
+            _err(f"{output}: cannot write: {exc.strerror or exc}")
+            raise typer.Exit(EXIT_USAGE) from None
+    elif text:
+        sys.stdout.write(text)
+    bad = require_safe and not (res.identity.safe and res.all_single_safe)
+    raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
 
 
 def main() -> None:

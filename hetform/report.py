@@ -269,6 +269,13 @@ def _final_text(g: GainsReport, console: Console) -> None:
             f"lambda_max(A^T P + P A) = {cert.max_eig_lyap:.3g}, "
             f"{'re-checked' if cert.valid else 'FAILED re-check'}"
         )
+    elif fin.evidence == "blocks" and fin.block_certificates:
+        ok = sum(c.valid for c in fin.block_certificates)
+        line += (
+            f"; evidence: a Lyapunov certificate per strongly connected block "
+            f"({ok} of {len(fin.block_certificates)} re-checked) of the block-triangular "
+            "reduced matrix (docs/theory.md sec. 15)"
+        )
     console.print(line, highlight=False, markup=False)
     if fin.slowest_modes:
         console.print(
@@ -382,6 +389,14 @@ def gains_markdown(g: GainsReport) -> str:
                 f"certified decay rate {c.margin:.4g}; re-checked independently: "
                 f"{'passed' if c.valid else 'FAILED'}"
             )
+        elif fin.evidence == "blocks" and fin.block_certificates:
+            ok = sum(c.valid for c in fin.block_certificates)
+            out.append(
+                f"- evidence: a Lyapunov certificate per strongly connected block of the "
+                f"block-triangular reduced matrix, {ok} of {len(fin.block_certificates)} "
+                "re-checked independently; the whole is Hurwitz because its spectrum is the union "
+                "of the blocks' (docs/theory.md sec. 15)"
+            )
         if fin.eigenvalues:
             ev = ", ".join(f"{z.real:.4g}{z.imag:+.3g}j" for z in fin.eigenvalues[:6])
             out.append(f"- slowest eigenvalues: {ev}")
@@ -412,6 +427,409 @@ def gains_markdown(g: GainsReport) -> str:
     if g.findings:
         out.append("\n## Findings\n")
         out += [f"- {x.severity}: {x.message} [{x.rule}]" for x in g.findings]
+    tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())
+    out.append(f"\nTolerances: {tol}.\n")
+    return "\n".join(out) + "\n"
+
+
+# ---- simulate / equilibria (issue 4)
+# Rich text and JSON rendering of hetform.simulate and hetform.equilibria results.
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f}%"
+
+
+def simulate_json(result: object, formation: object) -> str:
+    """``{"runs": [...], "summary": {...}, ...}`` of a SimulationResult (schema: docs/spec.md)."""
+    return json.dumps(result.to_dict(formation), indent=2, allow_nan=False) + "\n"  # type: ignore[attr-defined]
+
+
+def equilibria_json(result: object, formation: object) -> str:
+    """``{"equilibria": [...], "starts": N, "seed": S, ...}`` of an EquilibriaResult."""
+    return json.dumps(result.to_dict(formation), indent=2, allow_nan=False) + "\n"  # type: ignore[attr-defined]
+
+
+def render_simulate_text(path: str, sim: object, formation: object, console: Console) -> None:
+    """Verdict line, outcome fractions, per-run table (up to 50 runs) and the cost per run."""
+    from hetform.simulate import OUTCOMES, SimulationResult
+
+    assert isinstance(sim, SimulationResult)
+    runs = sim.runs
+    n_des = sum(1 for r in runs if r.outcome == "desired")
+    head = f"{path}: {n_des}/{len(runs)} run(s) converged to the desired shape"
+    if sim.sigma is not None:
+        head += f" (perturbation sigma {sim.sigma:g} x diameter, seed {sim.seed})"
+    console.print(
+        head,
+        style="bold green" if n_des == len(runs) else "bold red",
+        highlight=False,
+        markup=False,
+    )
+    t = Table(title="outcomes", title_justify="left")
+    for col in ("outcome", "runs", "fraction"):
+        t.add_column(col)
+    for o in OUTCOMES:
+        k = sum(1 for r in runs if r.outcome == o)
+        if k:
+            causes = sorted({r.cause for r in runs if r.cause is not None})
+            label = o + (f" ({', '.join(causes)})" if o == "unsettled" and causes else "")
+            t.add_row(label, str(k), _pct(sim.summary[o]))
+    console.print(t)
+    if len(runs) <= 20:
+        rt = Table(title="runs", title_justify="left")
+        for col in ("run", "outcome", "time to converge", "final error", "why"):
+            rt.add_column(col)
+        for i, r in enumerate(runs):
+            rt.add_row(
+                str(i),
+                r.outcome,
+                "-" if r.time is None else f"{r.time:.4g}",
+                f"{r.final_error:.2e}",
+                r.reason,
+            )
+        console.print(rt)
+    notes: dict[tuple[str, tuple[str, ...]], tuple[object, object]] = {}
+    for r in runs:
+        c = r.classification
+        if c is not None and r.outcome in ("undesired", "moving"):
+            key = (r.outcome, tuple(v.edge for v in c.violated))
+            notes.setdefault(key, (r, c))
+    for (o, edges), (run, cl) in notes.items():
+        st = "stable" if getattr(run, "stable", None) else "unstable"
+        console.print(
+            f"{o} ({st}): violates {', '.join(edges)}; " + "; ".join(getattr(cl, "notes", ())),
+            highlight=False,
+            markup=False,
+        )
+    console.print(
+        f"horizon t_end = {sim.t_end:.4g}, convergence tolerance {sim.tol:g} on every "
+        f"constraint error; {sim.method} (rtol {sim.tolerances.get('rtol', 0):g}), "
+        f"{'vectorised' if sim.vectorized else 'one run at a time'}; cost "
+        f"{sim.wall_time:.3g} s wall for {len(runs)} run(s) = {sim.cost_per_run:.3g} s per run",
+        highlight=False,
+        markup=False,
+    )
+
+
+def render_sweep_text(path: str, sw: object, console: Console) -> None:
+    """Fraction of each outcome per sigma and the largest sigma with 100 % desired."""
+    from hetform.simulate import OUTCOMES, SweepResult
+
+    assert isinstance(sw, SweepResult)
+    lc = sw.largest_certain
+    head = f"{path}: basin estimate: " + (
+        f"every run converged to the desired shape up to sigma {lc:g} x diameter"
+        if lc is not None
+        else "some runs failed to converge already at the smallest sigma"
+    )
+    console.print(head, style="bold", highlight=False, markup=False)
+    t = Table(title="fraction of runs per outcome", title_justify="left")
+    t.add_column("sigma")
+    for o in OUTCOMES:
+        t.add_column(o)
+    t.add_column("runs")
+    t.add_column("s per run")
+    for s, r in zip(sw.sigmas, sw.results, strict=True):
+        t.add_row(
+            f"{s:g}",
+            *[_pct(r.summary[o]) for o in OUTCOMES],
+            str(len(r.runs)),
+            f"{r.cost_per_run:.3g}",
+        )
+    console.print(t)
+    if sw.results:
+        r0 = sw.results[0]
+        total = sum(r.wall_time for r in sw.results)
+        runs = sum(len(r.runs) for r in sw.results)
+        console.print(
+            f"seed {r0.seed} (the same normal draws scaled per sigma), t_end = {r0.t_end:.4g}, "
+            f"tolerance {r0.tol:g}; cost {total:.3g} s wall for {runs} runs = "
+            f"{total / max(runs, 1):.3g} s per run",
+            highlight=False,
+            markup=False,
+        )
+
+
+def render_equilibria_text(path: str, res: object, formation: object, console: Console) -> None:
+    """One row per relative equilibrium, then what holds each undesired one together."""
+    from hetform.equilibria import EquilibriaResult
+    from hetform.model import Formation
+
+    assert isinstance(res, EquilibriaResult) and isinstance(formation, Formation)
+    eqs = res.equilibria
+    bad = [e for e in eqs if e.kind != "desired" and e.stable]
+    head = (
+        f"{path}: {len(eqs)} distinct relative equilibri{'um' if len(eqs) == 1 else 'a'} "
+        f"from {res.starts} random starts (seed {res.seed}) + the realizations; "
+        f"{len(bad)} attractive besides the desired shape"
+    )
+    console.print(head, style="bold red" if bad else "bold green", highlight=False, markup=False)
+    t = Table(title="equilibria and moving formations (modulo translation)", title_justify="left")
+    for col in ("#", "kind", "moving", "stable", "spectral abscissa", "violated", "hits"):
+        t.add_column(col)
+    for i, e in enumerate(eqs):
+        c = e.classification
+        mv = f"yes, v = ({e.velocity[0]:.4g}, {e.velocity[1]:.4g})" if c.moving else "no"
+        kind = c.kind + ("" if c.realization is None else f" #{c.realization}")
+        t.add_row(
+            str(i),
+            kind,
+            mv,
+            "yes" if e.stable else "no",
+            f"{e.spectral_abscissa:.4g}",
+            ", ".join(v.edge for v in c.violated) or "-",
+            str(e.hits),
+        )
+    console.print(t)
+    for i, e in enumerate(eqs):
+        c = e.classification
+        if c.kind != "undesired":
+            continue
+        pos = ", ".join(
+            f"{formation.ids[k]} ({e.positions[k, 0]:.4g}, {e.positions[k, 1]:.4g})"
+            for k in range(formation.n)
+        )
+        console.print(f"#{i}: {pos}", highlight=False, markup=False)
+        for v in c.violated:
+            console.print(f"  {v.edge}: {v.detail}", highlight=False, markup=False)
+        for note in c.notes:
+            console.print(f"  {note}", highlight=False, markup=False)
+    tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())
+    console.print(
+        f"{res.converged} start(s) converged, {res.rejected} rejected (residual above "
+        f"tolerance or no convergence); tolerances: {tol}",
+        highlight=False,
+        markup=False,
+    )
+
+
+# ---- robustness (issue 7)
+# Rich text, JSON and Markdown rendering of hetform.robustness results.
+from hetform.robustness import SAFE_DEFINITION, RobustnessResult, StepMode  # noqa: E402
+
+#: Stable assignments listed one per line in text and Markdown (JSON has all).
+ROBUST_LIST_LIMIT = 64
+
+
+def _yn(x: bool | None) -> str:
+    return "-" if x is None else ("yes" if x else "NO")
+
+
+def _rate(x: float | None) -> str:
+    return "-" if x is None else f"{x:.4g}"
+
+
+def _robust_ids(res: RobustnessResult, agents: Sequence[int]) -> str:
+    ids = res.formation.ids
+    return "{" + ", ".join(ids[i] for i in agents) + "}"
+
+
+def _single_note(res: RobustnessResult, i: int) -> str:
+    s = res.single[i]
+    note = s.reasons[0] if s.reasons else ""
+    if not s.safe:
+        ids = res.formation.ids
+        with_ = ", ".join(ids[j] for j in res.partners(i))
+        note += f"; safe together with: {with_ or 'no single neighbour'}"
+    return note
+
+
+def robustness_summary(res: RobustnessResult) -> str:
+    """One line: may every agent switch alone, how many assignments were evaluated and are safe."""
+    f = res.formation
+    ok = sum(1 for s in res.single if s.safe)
+    a = res.assignments
+    how = "exhaustive" if a.exhaustive else "not exhaustive"
+    return (
+        f"{f.path}: {'every agent may switch alone' if ok == f.n else 'NOT every agent may switch alone'}"
+        f" ({ok} of {f.n} single switches safe); assignments: {a.evaluated} of {a.total} evaluated "
+        f"({how}), {a.stable} safe; "
+        + (
+            "gains from the spec"
+            if res.gains_source == "spec"
+            else "gains synthesized as by `hetform gains`"
+        )
+    )
+
+
+def robustness_json(res: RobustnessResult) -> str:
+    """Versioned JSON document of ``hetform robustness`` (schema: docs/spec.md)."""
+    doc = {"tool": "hetform", "version": __version__, **res.to_dict()}
+    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
+def _robust_rows(res: RobustnessResult) -> tuple[list[list[str]], list[list[str]], list[list[str]]]:
+    f = res.formation
+    single = []
+    for i, s in enumerate(res.single):
+        single.append(
+            [
+                f.ids[i],
+                s.modes[i],
+                s.formation_class + (" (changed)" if s.class_changed else ""),
+                _yn(s.rigid),
+                _yn(s.persistent),
+                _yn(s.certified),
+                _rate(s.rate),
+                _yn(s.safe),
+                _single_note(res, i),
+            ]
+        )
+    pairs = []
+    for p in res.pairs:
+        pairs.append(
+            [
+                f"{f.ids[p.i]}, {f.ids[p.j]}",
+                ", ".join(f.edge_key(f.edges[k]) for k in p.edges),
+                _yn(p.alone[0]),
+                _yn(p.alone[1]),
+                _yn(p.together.safe),
+                _rate(p.together.rate),
+                p.category,
+            ]
+        )
+    merge = []
+    for m in res.merge:
+
+        def cell(s: StepMode) -> str:
+            txt = "yes" if s.certified else ("NO (not rigid)" if not s.rigid else "NO")
+            return f"{txt} {_rate(s.spectral_abscissa)}" + (" (spec)" if s.spec_mode else "")
+
+        merge.append(
+            [str(m.index), f.ids[m.agent], m.case, cell(m.distance), cell(m.bearing), _yn(m.both)]
+        )
+    return single, pairs, merge
+
+
+_ROBUST_SINGLE_COLS = [
+    "agent",
+    "switched to",
+    "class",
+    "rigid",
+    "persistent",
+    "certified",
+    "rate",
+    "safe",
+    "note",
+]
+_ROBUST_PAIR_COLS = [
+    "agents",
+    "edges",
+    "first alone",
+    "second alone",
+    "together",
+    "rate",
+    "category",
+]
+_ROBUST_MERGE_COLS = ["step", "joining", "case", "distance mode", "bearing mode", "both"]
+_ROBUST_MERGE_LEGEND = (
+    "merge cells: certified? and the spectral abscissa of the formation after the step; "
+    "(spec) marks the spec's own mode"
+)
+
+
+def _stable_lines(res: RobustnessResult) -> list[str]:
+    a = res.assignments
+    return [_robust_ids(res, r.switched) + f" rate {_rate(r.rate)}" for r in a.records if r.safe]
+
+
+def render_robustness_text(res: RobustnessResult, console: Console) -> None:
+    """Verdict line, single-switch, pair and merge-step tables, the safe assignments."""
+    console.print(robustness_summary(res), highlight=False, markup=False)
+    ident = res.identity
+    console.print(
+        f"the spec itself: rigid {_yn(ident.rigid)}, persistent {_yn(ident.persistent)}, "
+        f"certified {_yn(ident.certified)}, rate {_rate(ident.rate)}",
+        highlight=False,
+        markup=False,
+    )
+    single, pairs, merge = _robust_rows(res)
+    for title, cols, rows in (
+        ("single switches (one agent in the other mode)", _ROBUST_SINGLE_COLS, single),
+        ("neighbouring pairs switched together", _ROBUST_PAIR_COLS, pairs),
+        ("merge steps: the joining agent in either mode", _ROBUST_MERGE_COLS, merge),
+    ):
+        if not rows:
+            continue
+        # the single-switch notes go below the table: a narrow column would wrap them
+        notes = cols is _ROBUST_SINGLE_COLS
+        t = Table(title=title, title_justify="left")
+        for c in cols[:-1] if notes else cols:
+            t.add_column(c, overflow="fold")
+        for r in rows:
+            t.add_row(*(r[:-1] if notes else r))
+        console.print(t)
+        if notes:
+            for r in rows:
+                if r[-1]:
+                    console.print(f"  {r[0]}: {r[-1]}", highlight=False, markup=False)
+        if cols is _ROBUST_MERGE_COLS:
+            console.print(_ROBUST_MERGE_LEGEND, highlight=False, markup=False)
+    a = res.assignments
+    console.print(f"assignments: {a.strategy}", highlight=False, markup=False)
+    lines = _stable_lines(res)
+    console.print(
+        f"safe assignments (switched agents), {len(lines)} of {a.evaluated} evaluated"
+        + (f", first {ROBUST_LIST_LIMIT}:" if len(lines) > ROBUST_LIST_LIMIT else ":"),
+        highlight=False,
+        markup=False,
+    )
+    for ln in lines[:ROBUST_LIST_LIMIT]:
+        console.print("  " + ln, highlight=False, markup=False)
+    if a.skipped_stability:
+        console.print(
+            f"{a.skipped_stability} assignment(s) not generically rigid: stability not evaluated",
+            highlight=False,
+            markup=False,
+        )
+    for note in res.notes:
+        console.print(f"note: {note}", highlight=False, markup=False)
+
+
+def robustness_markdown(res: RobustnessResult, *, standalone: bool = True) -> str:
+    """The "Sensing-mode robustness" section of a stability report (Markdown).
+
+    With ``standalone`` it has its own title; without, it is a ``##`` section to
+    append to :func:`gains_markdown`.
+    """
+    f = res.formation
+    out: list[str] = []
+    if standalone:
+        out.append(f"# Sensing-mode robustness: {f.name}\n")
+        out.append(f"Spec: `{f.path}` — hetform {__version__}\n")
+    else:
+        out.append("## Sensing-mode robustness\n")
+    out.append(robustness_summary(res) + ".\n")
+    out.append(
+        f"Each agent is switched to the other sensing mode on the same target shape and gains; "
+        f"{SAFE_DEFINITION}.\n"
+    )
+    single, pairs, merge = _robust_rows(res)
+    h = "##" if standalone else "###"
+    for title, cols, rows in (
+        ("Single switches", _ROBUST_SINGLE_COLS, single),
+        ("Neighbouring pairs", _ROBUST_PAIR_COLS, pairs),
+        ("Switching during the merge", _ROBUST_MERGE_COLS, merge),
+    ):
+        if not rows:
+            continue
+        out.append(f"{h} {title}\n")
+        out.append("| " + " | ".join(cols) + " |")
+        out.append("|" + "---|" * len(cols))
+        out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
+        out.append("")
+        if cols is _ROBUST_MERGE_COLS:
+            out.append(_ROBUST_MERGE_LEGEND + ".\n")
+    a = res.assignments
+    out.append(f"{h} Sensing assignments\n")
+    out.append(f"{a.strategy}. Safe: {a.stable} of {a.evaluated} evaluated.\n")
+    lines = _stable_lines(res)
+    out += [f"- {ln}" for ln in lines[:ROBUST_LIST_LIMIT]]
+    if len(lines) > ROBUST_LIST_LIMIT:
+        out.append(f"- ... {len(lines) - ROBUST_LIST_LIMIT} more (see `--format json`)")
+    for note in res.notes:
+        out.append(f"\nNote: {note}")
     tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())
     out.append(f"\nTolerances: {tol}.\n")
     return "\n".join(out) + "\n"

@@ -85,6 +85,12 @@ SPECS: dict[str, Expected] = {
         {"R1": 2, "R2": 2, "R3": 1, "R4": 2, "R5": 1, "R6": 2}, 4, frozenset(), False,
         ((("R1", "R2"), "core"), (("R3",), "receive-only"), (("R4",), "interconnection-leader"),
          (("R6",), "unilateral"), (("R5",), "interconnection-coleader"))),
+    # two-agents.yaml with k_B = 0.05: the same structure; the linearization at the target
+    # has eigenvalues -k_A = -1 (along the edge) and -k_B = -0.05 (across it; docs/theory.md
+    # sec. 2): certified.  The weak bearing gain gives two unstable moving formations (sec. 14.2).
+    "two-agents-moving.yaml": Expected(
+        STATUS_CERTIFIED, "heterogeneous", True, True, True, True, "two-coleaders", ("A", "B"),
+        {"A": 1, "B": 1}, 1, frozenset(), True, ((("A", "B"), "core"),)),
     # 4 edges = 2*3-2, minimally rigid.  A keeps A->B and A->C (0 DOF), B and C one each:
     # co-leaders B, C.  C on circles about A and B: 2 mirror-image realizations.  C joins with
     # A->C in and C->B out via A, which has 1 DOF left after A->B: via a co-leader.  Two edges
@@ -92,6 +98,13 @@ SPECS: dict[str, Expected] = {
     "no-stabilizing-gain.yaml": Expected(
         STATUS_CERTIFIED, "heterogeneous", True, True, True, True, "two-coleaders", ("B", "C"),
         {"A": 2, "B": 1, "C": 1}, 2, frozenset(), False,
+        ((("A", "B"), "core"), (("C",), "interconnection-coleader"))),
+    # no-stabilizing-gain.yaml with every gain given (those `hetform gains` writes): the same
+    # structure; its merge step has no stabilizing gain at all (docs/theory.md sec. 11), so the
+    # step and the final formation fail.
+    "three-agents-moving.yaml": Expected(
+        STATUS_FAILED, "heterogeneous", True, True, True, True, "two-coleaders", ("B", "C"),
+        {"A": 2, "B": 1, "C": 1}, 2, frozenset({"stability-final", "stability-step"}), False,
         ((("A", "B"), "core"), (("C",), "interconnection-coleader"))),
     # Distance-only: 5 edges = 2*4-3 (Laman).  L keeps nothing (2 DOF), F one distance (1):
     # leader and first follower.  P from L, F and Q from F, P: 2 x 2 = 4 placements, which up
