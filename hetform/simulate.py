@@ -117,8 +117,9 @@ COLLISION_EVENT = 1e-3
 NFEV_BUDGET = 200_000
 #: A vectorised ensemble is integrated in batches of at most this many unknowns (runs x 2n):
 #: stacking removes Python overhead per step, but every run of a batch takes the steps its
-#: hardest run needs, so very large batches lose (measured on a 100-agent formation: batches
-#: of 40 runs 2.4x faster per run than one stacked system of 1,000; six agents: 680 runs).
+#: hardest run needs, and the solver's work arrays grow with the batch; batching bounds both
+#: (40 runs per batch at 100 agents, 682 at six).  Measured, 200 runs of a 100-agent
+#: formation: batches of 40 0.083 s per run, one stack of 200 0.085 s, one run at a time 0.20 s.
 BATCH_STATE = 8192
 #: Default ``--sweep`` perturbation sizes (relative to the target's diameter).
 DEFAULT_SIGMAS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
