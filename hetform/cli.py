@@ -463,8 +463,8 @@ def simulate(
         "--perturb",
         min=0.0,
         help="Perturbation SIGMA added to every coordinate, N(0, (SIGMA x diameter)^2): "
-        "relative to the target shape's diameter (largest extent) [default: 0.05, or 0 with "
-        "--from sketch / --initial].",
+        "relative to the target shape's diameter (largest extent) (default: 0.05, or 0 with "
+        "--from sketch / --initial).",
         show_default=False,
     ),
     runs: int | None = typer.Option(
@@ -472,7 +472,7 @@ def simulate(
         "--runs",
         "-n",
         min=1,
-        help="Number of runs [default: 20, or 1 with --from sketch / --initial].",
+        help="Number of runs (default: 20, or 1 with --from sketch / --initial).",
         show_default=False,
     ),
     seed: int = typer.Option(0, "--seed", help="Random seed (same seed, same numbers)."),
@@ -495,7 +495,7 @@ def simulate(
         None,
         "--t-end",
         min=0.0,
-        help="Horizon [default: 20 / certified decay rate, capped at 1e4 / smallest gain].",
+        help="Horizon (default: 20 / certified decay rate, capped at 1e4 / smallest gain).",
         show_default=False,
     ),
     tol: float = typer.Option(

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -43,7 +42,7 @@ import numpy as np
 from hetform.model import BEARING, DISTANCE, HETEROGENEOUS, Formation
 from hetform.shape import align, realize
 from hetform.structure import MergeResult, leader_structure, merge_order
-from hetform.writespec import _umask_mode
+from hetform.writespec import write_atomic
 
 #: Suffix -> matplotlib format name.
 FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
@@ -153,21 +152,8 @@ def _data_artists(ax: Any) -> int:
 
 def _save(fig: Any, ax: Any, path: str | os.PathLike[str], fmt: str) -> PlotInfo:
     """Write ``fig`` atomically to ``path`` in format ``fmt``; free the figure."""
-    out = Path(path)
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                os.chmod(tmp, _umask_mode())
-                fig.savefig(fh, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
-            os.replace(tmp, out)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            raise
+        write_atomic(path, lambda fh: fig.savefig(fh, format=fmt, dpi=DPI, metadata=_METADATA[fmt]))
         w, h = (round(float(v) * DPI) for v in fig.get_size_inches())
         return PlotInfo(os.fspath(path), int(w), int(h), _data_artists(ax))
     finally:

@@ -793,11 +793,11 @@ def simulate(
         for b0 in range(0, R, size):
             b1 = min(R, b0 + size)
 
-            def sub(done: float, total: float, b0: int = b0, b1: int = b1) -> None:
+            def in_batch(done: float, total: float, b0: int = b0, b1: int = b1) -> None:
                 if progress is not None:
                     progress((b0 + done / total * (b1 - b0)) * t_end, R * t_end)
 
-            o, tr, tm = eng.run(X0[b0:b1], t_end, record=max(0, record - b0), progress=sub)
+            o, tr, tm = eng.run(X0[b0:b1], t_end, record=max(0, record - b0), progress=in_batch)
             runs.extend(o)
             trajs.extend(tr)
             times.extend(tm)

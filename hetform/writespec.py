@@ -15,8 +15,9 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import BinaryIO
 
 import yaml
 
@@ -136,18 +137,18 @@ def write_spec(
     return write_text_atomic(text, out, newline="")
 
 
-def write_text_atomic(
-    text: str, out_path: str | os.PathLike[str], *, newline: str | None = None
-) -> Path:
-    """Write ``text`` to ``out_path`` atomically: a temporary file in the same folder
-    (with the mode a plainly created file would get), then :func:`os.replace`."""
+def write_atomic(out_path: str | os.PathLike[str], write: Callable[[BinaryIO], object]) -> Path:
+    """Create ``out_path`` atomically: ``write(fh)`` fills a temporary file in the same folder
+    (with the mode a plainly created file would get), which then replaces ``out_path``
+    (:func:`os.replace`); on any failure the temporary file is removed and an existing
+    ``out_path`` is left as it was."""
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     try:
         os.chmod(tmp, _umask_mode())
-        with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
         os.replace(tmp, out)
     except BaseException:
         try:
@@ -156,6 +157,16 @@ def write_text_atomic(
             pass
         raise
     return out
+
+
+def write_text_atomic(
+    text: str, out_path: str | os.PathLike[str], *, newline: str | None = None
+) -> Path:
+    """Write ``text`` (UTF-8) to ``out_path`` atomically (:func:`write_atomic`); ``newline``
+    as for :func:`open` (None: ``\\n`` becomes the platform's line end; ``""``: kept)."""
+    nl = os.linesep if newline is None else newline
+    data = (text if nl in ("", "\n") else text.replace("\n", nl)).encode("utf-8")
+    return write_atomic(out_path, lambda fh: fh.write(data))
 
 
 def _num(x: float) -> str:
