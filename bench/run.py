@@ -222,17 +222,21 @@ def measure(kind: str, n: int, args: argparse.Namespace) -> dict[str, Any]:
 def plan(args: argparse.Namespace) -> list[tuple[str, list[tuple[str, int]]]]:
     """``(command, [(kind, n), ...])`` pairs: each command's hetform kind and its baselines."""
     q = args.quick
+
+    def sizes(default: list[int], quick: list[int]) -> list[int]:
+        return args.sizes if args.sizes else (quick if q else default)
+
     groups: list[tuple[str, list[tuple[str, int]]]] = []
     if args.only in (None, "check"):
-        for n in [100, 1000] if q else [100, 1000, 10_000, 100_000]:
+        for n in sizes([100, 1000, 10_000, 100_000], [100, 1000]):
             groups.append(("check", [("check", n), ("naive-check", n)]))
     if args.only in (None, "gains"):
-        for n in [100] if q else [100, 1000, 10_000]:
+        for n in sizes([100, 1000, 10_000], [100]):
             groups.append(("gains", [("gains", n), ("naive-gains", n)]))
     if args.only in (None, "simulate"):
         groups.append(("simulate", [("simulate", SIM_AGENTS), ("naive-simulate", SIM_AGENTS)]))
     if args.only in (None, "rigidity"):
-        for n in [100, 1000] if q else [100, 1000, 2000, 10_000]:
+        for n in sizes([100, 1000, 2000, 10_000], [100, 1000]):
             groups.append(
                 (
                     "rigidity",
@@ -254,6 +258,11 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="small sizes only")
     ap.add_argument("--only", choices=["check", "gains", "simulate", "rigidity"])
     ap.add_argument("--timeout", type=float, default=900.0, help="per case, seconds")
+    ap.add_argument(
+        "--sizes",
+        type=lambda v: [int(x) for x in v.split(",")],
+        help="comma-separated agent counts instead of the defaults (with --only)",
+    )
     ap.add_argument(
         "--mem-budget", type=float, default=2.0, help="GiB for a naive dense case (else skipped)"
     )
