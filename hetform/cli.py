@@ -369,23 +369,10 @@ def draw(
 # ---- simulate / equilibria (issue 4)
 def _dynamics_spec(spec: Path):  # type: ignore[no-untyped-def]
     """Load a spec for simulation: (formation, shape) or exit 2 with a clear message."""
-    from hetform import report as _report
     from hetform.dynamics import resolve_gains
     from hetform.shape import realize
-    from hetform.spec import load_spec as _load
 
-    if not spec.is_file():
-        _err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
-        raise typer.Exit(EXIT_USAGE)
-    try:
-        loaded = _load(spec)
-    except OSError as exc:
-        _err(f"{spec}: cannot read: {exc.strerror or exc}")
-        raise typer.Exit(EXIT_USAGE) from None
-    if loaded.formation is None or not loaded.ok:
-        _report.print_findings(Console(stderr=True, soft_wrap=True), str(spec), loaded.findings)
-        raise typer.Exit(EXIT_USAGE)
-    f = loaded.formation
+    f = _valid_formation(spec)
     missing = [f.edge_key(e) for e in f.edges if e.gain is None]
     if missing:
         more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
@@ -666,8 +653,9 @@ class RobustFormat(str, Enum):
     markdown = "markdown"
 
 
-def _robust_formation(spec: Path):  # type: ignore[no-untyped-def]
-    """Load a spec for ``robustness``, or exit 2 naming the file (and line:col of each finding)."""
+def _valid_formation(spec: Path):  # type: ignore[no-untyped-def]
+    """Load a spec for ``simulate``, ``equilibria`` or ``robustness``, or exit 2 naming the file
+    (and line:col of each finding, on stderr)."""
     from hetform.report import print_findings
     from hetform.spec import load_spec
 
@@ -722,7 +710,7 @@ def robustness(
     from hetform.robustness import RobustnessError
     from hetform.robustness import robustness as analyse
 
-    f = _robust_formation(spec)
+    f = _valid_formation(spec)
     con = Console(stderr=True)
     prog = Progress(
         TextColumn("assignments"), BarColumn(), MofNCompleteColumn(), console=con,

@@ -993,6 +993,19 @@ def _modes_full(formation: Formation, T: np.ndarray, w: np.ndarray, X: np.ndarra
     return tuple(modes)
 
 
+def _tolerances(tol: float, equilibrium_rtol: float, zero_rtol: float) -> dict[str, float]:
+    """Every tolerance a :class:`Stability` verdict used (reported with it)."""
+    return {
+        "tol": float(tol),
+        "equilibrium_rtol": float(equilibrium_rtol),
+        "zero_rtol": float(zero_rtol),
+        "pd_rtol": PD_RTOL,
+        "lyap_rtol": LYAP_RTOL,
+        "residual_rtol": RESIDUAL_RTOL,
+        "symmetry_rtol": SYMMETRY_RTOL,
+    }
+
+
 def stability_threshold(A: np.ndarray, tol: float = STABILITY_RTOL) -> float:
     """``tol * sqrt(|A|_1 |A|_inf)``: the absolute margin a spectral abscissa must clear.
 
@@ -1150,15 +1163,7 @@ def stability(
     certified = bool(stable and cert is not None and cert.valid)
 
     modes = _modes(formation, red, w, V, n_modes) if k else ()
-    tolerances = {
-        "tol": float(tol),
-        "equilibrium_rtol": float(equilibrium_rtol),
-        "zero_rtol": float(zero_rtol),
-        "pd_rtol": PD_RTOL,
-        "lyap_rtol": LYAP_RTOL,
-        "residual_rtol": RESIDUAL_RTOL,
-        "symmetry_rtol": SYMMETRY_RTOL,
-    }
+    tolerances = _tolerances(tol, equilibrium_rtol, zero_rtol)
     return Stability(
         spectral_abscissa=abscissa,
         rate=-abscissa,
@@ -1349,15 +1354,7 @@ def block_stability(
         reasons.append("no certificate requested")
     certified = bool(stable and certs and all(c.valid for c in certs))
     modes = _block_modes(formation, J, T, blocks, QS, TS, eig, w_all, order, n_modes, tgt, cls)
-    tolerances = {
-        "tol": float(tol),
-        "equilibrium_rtol": float(equilibrium_rtol),
-        "zero_rtol": float(zero_rtol),
-        "pd_rtol": PD_RTOL,
-        "lyap_rtol": LYAP_RTOL,
-        "residual_rtol": RESIDUAL_RTOL,
-        "symmetry_rtol": SYMMETRY_RTOL,
-    }
+    tolerances = _tolerances(tol, equilibrium_rtol, zero_rtol)
     return Stability(
         spectral_abscissa=abscissa,
         rate=-abscissa,
