@@ -993,6 +993,17 @@ def _modes_full(formation: Formation, T: np.ndarray, w: np.ndarray, X: np.ndarra
     return tuple(modes)
 
 
+def _spectral_reason(abscissa: float, threshold: float) -> str:
+    """Why a spectral abscissa at or above ``-threshold`` is not a stability verdict."""
+    if abscissa <= threshold:
+        return (
+            f"a nontrivial eigenvalue has real part {abscissa:.3e}, numerically zero "
+            f"(|Re| <= {threshold:.3e}): the formation is not rigid (an uncontrolled "
+            "motion) or only marginally stable"
+        )
+    return f"an eigenvalue has positive real part (spectral abscissa {abscissa:.4g}): unstable"
+
+
 def _tolerances(tol: float, equilibrium_rtol: float, zero_rtol: float) -> dict[str, float]:
     """Every tolerance a :class:`Stability` verdict used (reported with it)."""
     return {
@@ -1141,16 +1152,7 @@ def stability(
     threshold = stability_threshold(A, tol)
     spectral_ok = abscissa < -threshold
     if not spectral_ok:
-        if abscissa <= threshold:
-            reasons.append(
-                f"a nontrivial eigenvalue has real part {abscissa:.3e}, numerically zero "
-                f"(|Re| <= {threshold:.3e}): the formation is not rigid (an uncontrolled "
-                "motion) or only marginally stable"
-            )
-        else:
-            reasons.append(
-                f"an eigenvalue has positive real part (spectral abscissa {abscissa:.4g}): unstable"
-            )
+        reasons.append(_spectral_reason(abscissa, threshold))
     stable = spectral_ok and not reasons
 
     cert = None
@@ -1327,16 +1329,7 @@ def block_stability(
     abscissa = float(w_sorted.real.max()) if w_sorted.size else float("-inf")
     spectral_ok = abscissa < -threshold
     if not spectral_ok:
-        if abscissa <= threshold:
-            reasons.append(
-                f"a nontrivial eigenvalue has real part {abscissa:.3e}, numerically zero "
-                f"(|Re| <= {threshold:.3e}): the formation is not rigid (an uncontrolled "
-                "motion) or only marginally stable"
-            )
-        else:
-            reasons.append(
-                f"an eigenvalue has positive real part (spectral abscissa {abscissa:.4g}): unstable"
-            )
+        reasons.append(_spectral_reason(abscissa, threshold))
     stable = spectral_ok and not reasons
     certs: tuple[Certificate, ...] = ()
     cert: Certificate | None = None

@@ -513,16 +513,7 @@ class _System:
             if k_dep:
                 self.blocks.append(_Block(list(c), A0, A1, ci == main_sink))
                 continue
-            a = _alpha(A0)
-            ok = a < -_eps(A0) if A0.size else True
-            if A0.size and not ok:
-                a = max(a, 0.0) if a > -_eps(A0) else a
-            if ok and certify and A0.size:
-                ok = bool(lyapunov_certificate(A0).valid)
-            if cache is not None:
-                cache[key] = (a, ok)
-            self.alpha_const = max(self.alpha_const, a)
-            self.const_ok &= ok
+            self._add_constant(A0, key, cache, certify)
 
     def _init_fast(
         self,
@@ -624,6 +615,10 @@ class _System:
         if k_dep:
             self.blocks.append(_Block(list(c), A0, A1, sink))
             return
+        self._add_constant(A0, key, cache, certify)
+
+    def _add_constant(self, A0: np.ndarray, key: object, cache: dict | None, certify: bool) -> None:
+        """Fold a gain-independent block into ``alpha_const`` / ``const_ok`` (and the cache)."""
         a = _alpha(A0)
         ok = a < -_eps(A0) if A0.size else True
         if A0.size and not ok:

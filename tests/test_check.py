@@ -51,6 +51,11 @@ def _dof(out_degree: dict[str, int]) -> dict[str, int]:
 # Columns: status, class, generically rigid, infinitesimally rigid, persistent,
 # constraint consistent, structure, leaders, out-degrees, realizations, error rules,
 # merge derived, merge steps.
+#: Keys every file object of the check JSON document has (docs/spec.md).
+FILE_REPORT_KEYS = frozenset(
+    {"path", "name", "status", "findings", "rigidity", "persistence", "realization", "merge"}
+)
+
 SPECS: dict[str, Expected] = {
     # n = 2, 2 edges = 2n-2 (heterogeneous: only translations are trivial): minimally rigid.
     # Out-degree 1 each, so 1 DOF each: two co-leaders.  Distance and bearing of B from A fix
@@ -372,16 +377,7 @@ def test_file_report_document_shape(name, reports):
     d = rep.to_dict()
     text = json.dumps(d, allow_nan=False)
     assert json.loads(text) == d
-    assert {
-        "path",
-        "name",
-        "status",
-        "findings",
-        "rigidity",
-        "persistence",
-        "realization",
-        "merge",
-    } <= set(d)
+    assert FILE_REPORT_KEYS <= set(d)
     assert d["path"] == str(SPECS_DIR / name)
     for f in d["findings"]:
         assert set(f) == FINDING_KEYS

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 import hetform
 from hetform.cli import app
 from hetform.spec import load_spec
-from tests.test_check import SPECS
+from tests.test_check import FILE_REPORT_KEYS, SPECS
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS_DIR = ROOT / "specs"
@@ -170,16 +170,7 @@ def test_check_json_document(in_root):
     got = {Path(f["path"]).name: f["status"] for f in doc["files"]}
     assert got == {name: exp.status for name, exp in SPECS.items()}
     for f in doc["files"]:
-        assert {
-            "path",
-            "name",
-            "status",
-            "findings",
-            "rigidity",
-            "persistence",
-            "realization",
-            "merge",
-        } <= set(f)
+        assert FILE_REPORT_KEYS <= set(f)
 
 
 def test_check_json_all_certified_exits_0(in_root):
