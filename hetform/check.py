@@ -257,8 +257,12 @@ def _stability(
                 "stability-realizations",
                 "info",
                 f"{len(unstable)} of the {shape.count} realizations of these constraints are not "
-                f"stable at these gains ({', '.join('#' + str(k) for k in unstable)}); the "
-                "formation can only settle in the others",
+                f"stable at these gains ({', '.join('#' + str(k) for k in unstable)}); "
+                + (
+                    "the formation can only settle in the others"
+                    if len(unstable) < len(per_real)
+                    else "the formation can settle in none of them"
+                ),
             )
         )
     steps: tuple[StepStability, ...] = ()

@@ -475,3 +475,16 @@ def test_unstable_gains_fail_with_stability_final():
     assert st["certified"] is False
     assert st["spectral_abscissa"] > 0
     json.dumps(d, allow_nan=False)
+
+
+def test_stability_realizations_message_says_whether_any_realization_is_left():
+    # six-agents: realizations #1, #2 unstable, #0 and #3 stable (docs/theory.md sec. 12);
+    # three-agents-moving: no gain stabilizes it, so both realizations are unstable
+    six = check_path(SPECS_DIR / "six-agents.yaml")
+    (f,) = [x for x in six.findings if x.rule == "stability-realizations"]
+    assert f.message.startswith("2 of the 4 realizations") and "(#1, #2)" in f.message
+    assert f.message.endswith("the formation can only settle in the others")
+    three = check_path(SPECS_DIR / "three-agents-moving.yaml")
+    (f,) = [x for x in three.findings if x.rule == "stability-realizations"]
+    assert "2 of the 2 realizations" in f.message and "(#0, #1)" in f.message
+    assert f.message.endswith("the formation can settle in none of them")
