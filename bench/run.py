@@ -8,8 +8,11 @@ Each measurement runs in its own Python process (``python bench/run.py --worker 
 so its peak resident memory (``ru_maxrss``) is its own; ``setup MiB`` is the peak after
 building the input (generation is not timed), ``peak MiB`` the peak at the end.  Inputs
 are :func:`hetform.generate.grow` formations, seed 1, 30 % interconnection steps (for
-``gains`` and ``simulate`` with every interconnection step certified stabilizable, for
-``check`` without, which only ``gains`` needs), so every row measures the same input.
+``simulate`` with every interconnection step certified stable, for ``check`` without,
+which only ``gains`` needs), so every row measures the same input.  ``gains`` rows use
+``--gains-share`` interconnection steps (default :data:`GAINS_SHARE`, 10 %: a
+unilateral-dominated formation whose sink component holds about 10 % of the agents;
+every interconnection step re-analyses that component, see the README).
 
 Rows and their baselines (measured in the same run):
 
@@ -53,6 +56,8 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
+#: Share of interconnection steps of the ``gains`` rows' formations (``--gains-share``).
+GAINS_SHARE = 0.1
 #: Runs of the 1,000-run ensemble that the one-run-at-a-time baseline integrates.
 SIM_NAIVE_RUNS = 20
 #: Ensemble size and formation size of the ``simulate`` row.
@@ -80,7 +85,7 @@ def _distance_only(f):  # type: ignore[no-untyped-def]
 
 
 # ---------------------------------------------------------------- worker side
-def worker(kind: str, n: int, naive_budget: float) -> dict[str, Any]:
+def worker(kind: str, n: int, naive_budget: float, gains_share: float = GAINS_SHARE) -> dict[str, Any]:
     """Build the input for ``kind``, time the call, return the measurements."""
     import dataclasses
 
@@ -121,19 +126,24 @@ def worker(kind: str, n: int, naive_budget: float) -> dict[str, Any]:
     elif kind == "gains":
         from hetform.check import gains_formation
 
-        f = grow(n, seed=1, interconnection_share=0.3, certify=True)
+        f = grow(n, seed=1, interconnection_share=gains_share, certify=True)
         setup = _mib()
         t = time.perf_counter()
         grep = gains_formation(f)
         dt = time.perf_counter() - t
-        out = {"status": grep.status}
+        res = grep.result
+        out = {
+            "status": grep.status,
+            "interconnection_share": gains_share,
+            "largest_block": max((s.block_size for s in res.steps), default=0) if res else None,
+        }
     elif kind == "naive-gains":
         sys.path.insert(0, str(HERE))
         try:
             from naive_gains import naive_gains  # type: ignore[import-not-found]
         except ImportError:  # HOOK: bench/naive_gains.py (SCALE-GAINS) not there
             return {"skipped": "bench/naive_gains.py missing"}
-        f = grow(n, seed=1, interconnection_share=0.3, certify=True)
+        f = grow(n, seed=1, interconnection_share=gains_share, certify=True)
         setup = _mib()
         t = time.perf_counter()
         naive = naive_gains(f, budget=naive_budget)
@@ -208,7 +218,7 @@ def measure(kind: str, n: int, args: argparse.Namespace) -> dict[str, Any]:
     if kind == "naive-check" and naive_dense_bytes(n) > args.mem_budget * 2**30:
         return {**row, "skipped": "budget"}
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", kind, str(n)]
-    cmd += ["--naive-budget", str(args.naive_budget)]
+    cmd += ["--naive-budget", str(args.naive_budget), "--gains-share", str(args.gains_share)]
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
     except subprocess.TimeoutExpired:
@@ -269,11 +279,21 @@ def main() -> None:
     ap.add_argument(
         "--naive-budget", type=float, default=120.0, help="seconds before naive gains extrapolates"
     )
+    ap.add_argument(
+        "--gains-share",
+        type=float,
+        default=GAINS_SHARE,
+        help="interconnection share of the gains rows' formations",
+    )
     ap.add_argument("--worker", nargs=2, metavar=("KIND", "N"), help=argparse.SUPPRESS)
     ap.add_argument("--out", type=Path, default=HERE / "results.json")
     args = ap.parse_args()
     if args.worker:
-        print(json.dumps(worker(args.worker[0], int(args.worker[1]), args.naive_budget)))
+        print(
+            json.dumps(
+                worker(args.worker[0], int(args.worker[1]), args.naive_budget, args.gains_share)
+            )
+        )
         return
     header = (
         f"{'command':9} {'agents':>7} {'hetform s':>11} {'peak MiB':>9}   "

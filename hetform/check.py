@@ -90,7 +90,11 @@ def _sorted_findings(findings: list[Finding]) -> tuple[Finding, ...]:
 
 
 def check_formation(
-    formation: Formation, *, rank_tol: float = RANK_TOL, path: str | None = None
+    formation: Formation,
+    *,
+    rank_tol: float = RANK_TOL,
+    path: str | None = None,
+    stability: bool = True,
 ) -> FileReport:
     """Run every structural verdict on a loaded formation.
 
@@ -101,6 +105,9 @@ def check_formation(
         Relative tolerance of the rank test at the target shape.
     path : str, optional
         Overrides ``formation.path`` in the report.
+    stability : bool
+        Certify the spec's gains (when it has them); False skips that stage
+        (:func:`gains_formation` analyses the gains itself).
 
     Returns
     -------
@@ -136,7 +143,9 @@ def check_formation(
     findings.extend(_persistence_findings(formation, gen, per))
     mer = merge_order(formation)
     findings.extend(mer.findings)
-    stab, per_real, steps = _stability(formation, gen, shape, mer, findings)
+    stab, per_real, steps = (
+        _stability(formation, gen, shape, mer, findings) if stability else (None, (), ())
+    )
     status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
     return FileReport(
         path=path or formation.path,
@@ -595,7 +604,7 @@ def gains_formation(
     The synthesis needs a realization, a rigid formation and a valid merge
     order; without them the report carries the check's findings only.
     """
-    rep = check_formation(formation, path=path)
+    rep = check_formation(formation, path=path, stability=False)  # synthesize analyses the gains
     shape, mer = rep.shape, rep.merge
     assert shape is not None and mer is not None and rep.generic is not None
     findings = [f for f in rep.findings if not f.rule.startswith("stability-")]

@@ -37,6 +37,7 @@ b_i^3) for blocks of b_i coordinates, with one re-checked certificate per block.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -88,6 +89,9 @@ LYAP_RTOL = 1e-10
 RESIDUAL_RTOL = 1e-8
 #: Certificate re-check: ``|P - P^T|_F <= SYMMETRY_RTOL * |P|_F`` for the solver's raw output.
 SYMMETRY_RTOL = 1e-8
+#: Certificate re-check: ``|A|_2`` is computed exactly (an SVD) up to this many rows, and
+#: bounded from above (:func:`_norm2_bound`, a stricter test) beyond.
+NORM2_EXACT_LIMIT = 400
 #: Largest ``2n`` analysed densely without a warning.
 DENSE_LIMIT = 2000
 #: ``stability(..., structure="auto")`` uses the block-triangular path above this many
@@ -714,6 +718,17 @@ def reduced_matrix(
 
 
 # -------------------------------------------------------------- certificates
+def _norm2_bound(A: np.ndarray) -> float:
+    """``|A|_2`` (an SVD) up to :data:`NORM2_EXACT_LIMIT` rows, above it the upper bound
+    ``min(|A|_F, sqrt(|A|_1 |A|_inf))`` (O(k^2); it only makes the re-check stricter)."""
+    if A.shape[0] <= NORM2_EXACT_LIMIT:
+        return float(np.linalg.norm(A, 2))
+    return min(
+        float(np.linalg.norm(A)),
+        math.sqrt(float(np.abs(A).sum(axis=0).max()) * float(np.abs(A).sum(axis=1).max())),
+    )
+
+
 def check_certificate(
     A: np.ndarray,
     P: np.ndarray,
@@ -729,7 +744,8 @@ def check_certificate(
 
     Checks: ``P`` finite and (nearly) symmetric; Cholesky of ``P_s = (P + P^T)/2``
     succeeds and ``lambda_min(P_s) > pd_rtol * lambda_max(P_s)``;
-    ``lambda_max(A^T P_s + P_s A) < -lyap_rtol * 2 |A|_2 |P_s|_2``; and, when
+    ``lambda_max(A^T P_s + P_s A) < -lyap_rtol * 2 |A|_2 |P_s|_2`` (``|A|_2`` bounded from
+    above beyond :data:`NORM2_EXACT_LIMIT` rows); and, when
     ``Q`` is given, the relative residual of ``A_s^T P_s + P_s A_s = -Q``
     (``A_s = A + shift I``) is at most ``residual_rtol``.
 
@@ -808,7 +824,7 @@ def check_certificate(
     L = A.T @ Ps + Ps @ A
     L = 0.5 * (L + L.T)
     max_l = float(np.linalg.eigvalsh(L)[-1])
-    lyap_scale = 2.0 * float(np.linalg.norm(A, 2)) * float(np.abs(eP).max())
+    lyap_scale = 2.0 * _norm2_bound(A) * float(np.abs(eP).max())
     if not max_l < -lyap_rtol * lyap_scale:
         reasons.append(
             f"A^T P + P A is not negative definite: lambda_max = {max_l:.3e} "
@@ -925,6 +941,59 @@ def lyapunov_certificate(
         L = A.T @ P + P @ A
         margin = -0.5 * float(scipy.linalg.eigh(0.5 * (L + L.T), P, eigvals_only=True)[-1])
     return Certificate(P, chk.min_eig_P, chk.max_eig_lyap, margin, method, float(shift), chk)
+
+
+def eigenvector_certificate(
+    A_reduced: np.ndarray,
+    lam: np.ndarray,
+    V: np.ndarray,
+    *,
+    pd_rtol: float = PD_RTOL,
+    lyap_rtol: float = LYAP_RTOL,
+    symmetry_rtol: float = SYMMETRY_RTOL,
+) -> Certificate:
+    """``P = (Re V V^H)^-1`` from an eigendecomposition ``A = V diag(lam) V^-1``, re-checked.
+
+    For diagonalizable ``A``, ``A^T P + P A = V^-H (2 Re diag(lam)) V^-1`` (exactly:
+    ``V V^H`` is real because the eigenvectors of a real matrix come in conjugate
+    pairs), which is negative definite iff every ``Re lam < 0``; its certified rate is
+    then ``-max Re lam``, the true rate.  O(k^3) in matrix products and one Cholesky
+    factorization, several times cheaper than the Bartels-Stewart solve of
+    :func:`lyapunov_certificate`; ``cond(P) = cond(V)^2``, so with ill-conditioned
+    eigenvectors the re-check (:func:`check_certificate`) fails and the caller falls
+    back to the solver.
+
+    Parameters
+    ----------
+    A_reduced : ndarray (k, k)
+    lam, V : ndarray
+        Eigenvalues and eigenvectors of ``A_reduced`` (e.g. :func:`numpy.linalg.eig`).
+    pd_rtol, lyap_rtol, symmetry_rtol : float
+        Re-check tolerances (:func:`check_certificate`).
+
+    Examples
+    --------
+    >>> A = np.array([[-1.0, 5.0], [0.0, -2.0]])
+    >>> cert = eigenvector_certificate(A, *np.linalg.eig(A))
+    >>> cert.valid, round(cert.margin, 6)
+    (True, 1.0)
+    """
+    A = np.asarray(A_reduced, dtype=float)
+    k = A.shape[0]
+    method = "eigenvectors: P = (Re V V^H)^-1 with A = V diag(lambda) V^-1 (numpy.linalg.eig)"
+    kw = dict(pd_rtol=pd_rtol, lyap_rtol=lyap_rtol, symmetry_rtol=symmetry_rtol)
+    try:
+        with np.errstate(all="ignore"):
+            Gm = (V @ V.conj().T).real
+            c = scipy.linalg.cho_factor(0.5 * (Gm + Gm.T))
+            P = scipy.linalg.cho_solve(c, np.eye(k))
+    except (np.linalg.LinAlgError, ValueError, scipy.linalg.LinAlgError) as exc:
+        P = np.full((k, k), np.nan)
+        method += f" [failed: {exc}]"
+    P = 0.5 * (P + P.T)
+    chk = check_certificate(A, P, **kw)  # type: ignore[arg-type]
+    margin = -float(np.max(np.real(lam))) if chk.ok and k else float("nan")
+    return Certificate(P, chk.min_eig_P, chk.max_eig_lyap, margin, method, 0.0, chk)
 
 
 # ----------------------------------------------------------------- stability

@@ -3,8 +3,14 @@
 :func:`grow` builds a minimally persistent heterogeneous formation: a
 distance/bearing core, then one agent at a time joining either unilaterally
 (C1: two edges from the new agent) or by interconnection (C2: an edge from a
-leader or co-leader to the new agent and one from the new agent to another
-agent).  Every agent keeps at most two constraints, so the total DOF stays 2.
+co-leader to the new agent and one from the new agent to the other co-leader,
+the paper's Proposition 1; the new agent then takes the first co-leader's place).
+Every agent keeps at most two constraints, so the total DOF stays 2, shared by
+two co-leaders.  ``c2_second`` widens the C2 step's second neighbour to any agent
+of the sink component (``"sink"``) or to any agent (``"any"``: every agent on a
+path from it to the sink then joins the sink too).  The sink component (the core
+and every agent that joined by interconnection) grows by one agent per C2 step
+except with ``"any"``.
 Positions are drawn so that each new agent's two constraint directions are far
 from parallel (no degenerate shape).  With ``certify`` (the default) every
 interconnection step is checked at the formation's gains (the new agent's
@@ -15,9 +21,9 @@ is always stable.  Deterministic per seed.
 
 Complexity: O(n) expected without ``certify`` (a bounded number of placement
 tries per agent).  With it, a unilateral step costs O(1) (the joining agent's
-own component) and each interconnection try one dense eigenvalue computation of
-the component it merges into, O(b^3): for these formations the sink, which
-grows with every interconnection step (O(n^4) overall in the worst case).
+own component) and each interconnection try one dense eigendecomposition and
+certificate of the component it merges into, O(b^3): the sink, which grows by
+one agent per C2 step, so O(n (s n)^3) overall for an interconnection share s.
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ def grow(
     spread: float = 10.0,
     gains: float | None = None,
     certify: bool = True,
+    c2_second: str = "coleader",
 ) -> Formation:
     """A random minimally persistent heterogeneous formation of ``n >= 2`` agents with its merge order.
 
@@ -66,6 +73,10 @@ def grow(
     certify : bool
         Redraw interconnection placements whose merged formation is not
         stable at the gains (see the module docstring).
+    c2_second : {"coleader", "sink", "any"}
+        Where an interconnecting agent's second neighbour is drawn from: the other
+        co-leader (the paper's case), the sink component, or every agent (see the
+        module docstring).
 
     Examples
     --------
@@ -75,6 +86,8 @@ def grow(
     """
     if n < 2:
         raise ValueError("a formation needs at least two agents")
+    if c2_second not in ("coleader", "sink", "any"):
+        raise ValueError(f"c2_second must be 'coleader', 'sink' or 'any', not {c2_second!r}")
     rng = np.random.default_rng(seed)
     ids = [f"R{i + 1}" for i in range(n)]
     sensing = [DISTANCE, BEARING] + [
@@ -87,11 +100,13 @@ def grow(
     checker = _StepChecker(n, sensing, 1.0 if gains is None else gains) if certify else None
     if checker is not None:
         checker.add(pos[:2], [(0, 1), (1, 0)], [0, 1])
+    sink = [0, 1]  # the core and the agents that joined by interconnection
     for v in range(2, n):
         free = [a for a in range(v) if out[a] < 2]
         inter = bool(free) and rng.random() < interconnection_share
+        second = {"coleader": free, "sink": sink, "any": None}[c2_second]
         for _attempt in range(TRIES if inter and checker is not None else 1):
-            a, b, p = _place(rng, pos, v, inter, free, sensing, spread)
+            a, b, p = _place(rng, pos, v, inter, free, sensing, spread, second)
             if checker is None or not inter:
                 break
             pos[v] = p
@@ -102,6 +117,7 @@ def grow(
             a, b, p = _place(rng, pos, v, False, free, sensing, spread)
         pos[v] = p
         if inter:
+            sink.append(v)
             new = [(a, v), (v, b)]
             edges += [(ids[a], ids[v]), (ids[v], ids[b])]
             out[a] += 1
@@ -126,13 +142,17 @@ def _place(
     free: list[int],
     sensing: Sequence[str],
     spread: float,
+    second: Sequence[int] | None = None,
 ) -> tuple[int, int, np.ndarray]:
-    """Two neighbours and a position for agent ``v`` (best of :data:`TRIES` draws)."""
+    """Two neighbours and a position for agent ``v`` (best of :data:`TRIES` draws).
+
+    An interconnecting agent's second neighbour is drawn from ``second`` (None: any agent).
+    """
     best = None
     for t in range(TRIES):
         if inter:
             a = int(rng.choice(free))
-            others = [b for b in range(v) if b != a]
+            others = [b for b in (range(v) if second is None else second) if b != a]
             b = int(rng.choice(others))
         else:
             a, b = (int(x) for x in rng.choice(v, size=2, replace=False))
@@ -221,13 +241,14 @@ class _StepChecker:
         cache = dict(self.cache)
         form: Formation = self.form  # type: ignore[assignment]  # duck-typed: n, edges
         unit: np.ndarray = self.unit  # type: ignore[assignment]  # indexed by edge only
-        sysm = _System(form, pos, [], fixed, {}, unit, cache, dirty, structure=st)
+        sysm = _System(form, pos, [], fixed, {}, unit, cache, dirty, certify=True, structure=st)
         return sysm, ks, fixed, cache
 
     def stable_with(self, pos: np.ndarray, new_edges: list[tuple[int, int]], v: int) -> bool:
         st = self.struct.copy()
         sysm, ks, fixed, cache = self._evaluate(pos, new_edges, [v], st)
-        ok = bool(sysm.alpha_const < 0 and sysm.n_sinks == 1)
+        # the same test as a step's verdict: spectral abscissa below -eps (dynamics' threshold)
+        ok = bool(sysm.const_ok and sysm.alpha_const < 0 and sysm.n_sinks == 1)
         self._pop(len(ks))
         if ok:
             self._accepted = (pos.copy(), list(new_edges), v, st, fixed, cache)

@@ -26,7 +26,13 @@ block ``-k sum_e w_e M_e`` and nothing else, which is stable for every
 
 Complexity per step: O(b^3) per evaluation of ``alpha`` for the changed
 blocks of total size ``b``, about :data:`GRID_POINTS` + 40 evaluations, plus
-O(b^6) once for the Kronecker-sum pencil when ``b <= KRON_LIMIT``.  The
+O(b^6) once for the Kronecker-sum pencil when ``b <= KRON_LIMIT``.  One changed
+block of more than :data:`FAST_BLOCK` coordinates with ``rank A1 <= 2`` (an
+interconnection step) takes one eigendecomposition instead
+(:func:`_eig_level_set`: the crossings and their directions classify every
+segment; the same decomposition gives the small-gain test and the certificate at
+the reference gain), when its eigenvectors are conditioned well enough
+(:data:`FAST_COND_LIMIT`).  The
 components are kept incrementally (:class:`_Structure`), so a step assembles
 only the blocks it changes: a unilateral step is O(1) linear algebra; an
 interconnection step costs O(b^3) for the component it merges into (for
@@ -52,6 +58,7 @@ from hetform.dynamics import STABILITY_RTOL as DYN_STABILITY_RTOL
 from hetform.dynamics import (
     Stability,
     edge_blocks,
+    eigenvector_certificate,
     lyapunov_certificate,
     stability,
     stability_threshold,
@@ -96,6 +103,24 @@ MARGIN_EDGE_LIMIT = 400
 #: components of at most this many coordinates (each costs dense O(b^3) work on its
 #: component); the others are listed in a ``gains-margins-skipped`` finding.
 MARGIN_BLOCK_LIMIT = 400
+#: Blocks of more than this many coordinates take the one-eigendecomposition path: a
+#: heterogeneous sink is reduced by anchor-relative coordinates (O(b^2), not the O(b^3)
+#: orthonormal complement), a step's stabilizing set comes from the crossings of one
+#: eigendecomposition (:func:`_eig_level_set`), and that eigendecomposition gives the
+#: chosen gain's certificate (:func:`hetform.dynamics.eigenvector_certificate`).
+FAST_BLOCK = 100
+#: :func:`_eig_level_set` accepts a crossing whose eigenpair residual
+#: ``|A(k) x - s x| / (N |A(k)|_max |x|)`` is at most this.
+CROSSING_RESIDUAL_RTOL = 1e-9
+#: :func:`_eig_level_set` treats a crossing with ``|Re ds/dk| <= TANGENT_RTOL |ds/dk|`` as a
+#: tangency and gives way to the level set.
+TANGENT_RTOL = 1e-6
+#: The fast path accepts eigenvectors with (estimated) condition number up to this: the
+#: spectrum itself is as reliable as ``eigvals``'; crossings that the inexact ``G`` then
+#: misplaces fail their residual and are refined on the exact spectral abscissa.
+FAST_COND_LIMIT = 1e13
+#: Half-width (relative) of the bracket in which such a crossing is refined.
+POLISH_BRACKET = 1e-2
 #: The rank-1 margin test reuses a block's eigendecomposition for another edge of the
 #: same block when the two assembled final matrices agree to this relative precision.
 RANK1_REUSE_RTOL = 1e-12
@@ -255,6 +280,28 @@ def _algebraic_crossings(
                 if lo < k < hi:
                     out.append(k)
     return out
+
+
+def _householder_reduce(A: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """``Q^T A Q`` for ``Q`` the last ``N - t`` columns of the complete QR factor of ``T`` (N x t).
+
+    The factor is the product of ``t`` Householder reflectors (LAPACK ``dgeqrf``), applied
+    to ``A`` from the left and the right with ``dormqr``: O(N^2 t).  The basis is the one
+    :meth:`_System._complement` builds with ``numpy.linalg.qr(T, mode="complete")``.
+    """
+    from scipy.linalg import lapack
+
+    t = T.shape[1]
+    n = A.shape[0]
+    qr, tau, _, info = lapack.dgeqrf(np.asarray(T, dtype=float))
+    lwork = max(1, 64 * n)
+    c1, _, info1 = lapack.dormqr("L", "T", qr, tau, np.asarray(A, dtype=float), lwork)
+    c2, _, info2 = lapack.dormqr("R", "N", qr, tau, c1, lwork)
+    if info or info1 or info2:
+        full = np.linalg.qr(T, mode="complete")[0]
+        Q = full[:, t:]
+        return Q.T @ A @ Q
+    return np.ascontiguousarray(c2[t:, t:])
 
 
 # ------------------------------------------------------------- step system
@@ -442,10 +489,12 @@ class _System:
         dirty: frozenset[int] = frozenset(),
         certify: bool = False,
         structure: _Structure | None = None,
+        eig_hint: _PencilEig | None = None,
     ):
         self.agents = agents
+        self.pencil: _PencilEig | None = None  # set by :meth:`fast_level_set`
         if structure is not None and self._init_fast(
-            formation, target, fixed, free, unit_blocks, cache, dirty, certify, structure
+            formation, target, fixed, free, unit_blocks, cache, dirty, certify, structure, eig_hint
         ):
             return
         loc = {a: i for i, a in enumerate(agents)}
@@ -508,12 +557,11 @@ class _System:
                     if hj is not None:
                         mat[r : r + 2, 2 * hj : 2 * hj + 2] += M
             if ci == main_sink:
-                Q = self._complement(pos[c], self.cls)
-                A0, A1 = Q.T @ A0 @ Q, Q.T @ A1 @ Q
+                A0, A1 = self._reduce_sink(A0, A1, pos[c], None, None)
             if k_dep:
                 self.blocks.append(_Block(list(c), A0, A1, ci == main_sink))
                 continue
-            self._add_constant(A0, key, cache, certify)
+            self._add_constant(A0, key, cache, certify, eig_hint)
 
     def _init_fast(
         self,
@@ -526,6 +574,7 @@ class _System:
         dirty: frozenset[int],
         certify: bool,
         st: _Structure,
+        eig_hint: _PencilEig | None = None,
     ) -> bool:
         """The same blocks as the generic path, assembled from ``st`` (the changed ones only).
 
@@ -583,6 +632,7 @@ class _System:
                 cache,
                 certify,
                 st.qcache,
+                eig_hint,
             )
         return True
 
@@ -598,6 +648,7 @@ class _System:
         cache: dict[frozenset[int], tuple[float, bool]] | None,
         certify: bool,
         qcache: dict[tuple[frozenset[int], str], np.ndarray] | None = None,
+        eig_hint: _PencilEig | None = None,
     ) -> None:
         """Reduce a sink block, keep a k-dependent one, evaluate (and cache) a constant one.
 
@@ -605,26 +656,72 @@ class _System:
         target positions are fixed, so it is the same matrix every time.
         """
         if sink:
-            qkey = (key, self.cls)
-            Q = qcache.get(qkey) if qcache is not None else None
-            if Q is None:
-                Q = self._complement(target[c], self.cls)
-                if qcache is not None:
-                    qcache[qkey] = Q
-            A0, A1 = Q.T @ A0 @ Q, Q.T @ A1 @ Q
+            A0, A1 = self._reduce_sink(A0, A1, target[c], (key, self.cls), qcache)
         if k_dep:
             self.blocks.append(_Block(list(c), A0, A1, sink))
             return
-        self._add_constant(A0, key, cache, certify)
+        self._add_constant(A0, key, cache, certify, eig_hint)
 
-    def _add_constant(self, A0: np.ndarray, key: object, cache: dict | None, certify: bool) -> None:
-        """Fold a gain-independent block into ``alpha_const`` / ``const_ok`` (and the cache)."""
-        a = _alpha(A0)
+    def _reduce_sink(
+        self,
+        A0: np.ndarray,
+        A1: np.ndarray,
+        p: np.ndarray,
+        qkey: tuple[frozenset[int], str] | None,
+        qcache: dict[tuple[frozenset[int], str], np.ndarray] | None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The sink block on the complement of the trivial motions: ``Q^T A Q``.
+
+        ``Q`` is an orthonormal basis of the complement (:meth:`_complement`; kept in
+        ``qcache`` per agent set and class).  Above :data:`FAST_BLOCK` coordinates the
+        same product is formed by applying the Householder reflectors of the QR
+        factorization of the trivial basis from both sides (LAPACK ``dormqr``): O(b^2 t)
+        for ``t`` trivial motions instead of two O(b^3) products, the same basis.
+        """
+        if A0.shape[0] > FAST_BLOCK:
+            T = trivial_basis(p, self.cls)
+            return _householder_reduce(A0, T), _householder_reduce(A1, T)
+        Q = qcache.get(qkey) if qcache is not None and qkey is not None else None
+        if Q is None:
+            Q = self._complement(p, self.cls)
+            if qcache is not None and qkey is not None:
+                qcache[qkey] = Q
+        return Q.T @ A0 @ Q, Q.T @ A1 @ Q
+
+    def _add_constant(
+        self,
+        A0: np.ndarray,
+        key: object,
+        cache: dict | None,  # type: ignore[type-arg]
+        certify: bool,
+        eig_hint: _PencilEig | None = None,
+    ) -> None:
+        """Fold a gain-independent block into ``alpha_const`` / ``const_ok`` (and the cache).
+
+        ``eig_hint``: an eigendecomposition of (to :data:`RANK1_REUSE_RTOL`) the same
+        matrix, reused instead of a new one.  A block of more than :data:`FAST_BLOCK`
+        coordinates is certified from its eigenvectors
+        (:func:`hetform.dynamics.eigenvector_certificate`, re-checked) before the
+        Lyapunov solver is tried.
+        """
+        lam = V = None
+        if eig_hint is not None and A0.size:
+            Ah = eig_hint.matrix
+            if Ah.shape == A0.shape and np.abs(Ah - A0).max() <= RANK1_REUSE_RTOL * max(
+                float(np.abs(A0).max()), 1e-300
+            ):
+                lam, V = eig_hint.lam, eig_hint.V
+        if lam is None and certify and A0.shape[0] > FAST_BLOCK:
+            lam, V = np.linalg.eig(A0)
+        a = _alpha(A0) if lam is None else float(np.max(lam.real))
         ok = a < -_eps(A0) if A0.size else True
         if A0.size and not ok:
             a = max(a, 0.0) if a > -_eps(A0) else a
         if ok and certify and A0.size:
-            ok = bool(lyapunov_certificate(A0).valid)
+            valid = False
+            if V is not None and lam is not None:
+                valid = eigenvector_certificate(A0, lam, V).valid
+            ok = valid or bool(lyapunov_certificate(A0).valid)
         if cache is not None:
             cache[key] = (a, ok)
         self.alpha_const = max(self.alpha_const, a)
@@ -686,6 +783,11 @@ class _System:
         """
         if self.alpha_const >= 0:
             return False
+        pe = self.pencil
+        if pe is not None and len(self.blocks) == 1 and pe.A0 is self.blocks[0].A0:
+            fast = pe.first_order_at_zero()
+            if fast is not None:
+                return fast
         for b in self.blocks:
             n = b.A0.shape[0]
             if n == 0:
@@ -713,6 +815,28 @@ class _System:
             del nonzero
         return True
 
+    def fast_level_set(
+        self, r: float, lo: float, hi: float, k_ref: float | None = None
+    ) -> tuple[Interval, ...] | None:
+        """:func:`_eig_level_set` of a system with one gain-dependent block of more than
+        :data:`FAST_BLOCK` coordinates (None otherwise, or when it gives way).
+
+        ``k_ref`` (default ``sqrt(lo hi)``) is the gain of the one eigendecomposition,
+        kept in :attr:`pencil` for the same system's other thresholds and for the
+        certificate at that gain (``eig_hint`` of :class:`_System`).
+        """
+        if len(self.blocks) != 1 or self.blocks[0].A0.shape[0] <= FAST_BLOCK:
+            return None
+        b = self.blocks[0]
+        k = math.sqrt(lo * hi) if k_ref is None else min(max(k_ref, lo), hi)
+        if not (lo < k < hi):
+            k = math.sqrt(lo * hi)
+        if self.pencil is None or self.pencil.k != k:
+            self.pencil = _PencilEig.make(b.A0, b.A1, k, FAST_COND_LIMIT)
+        if self.pencil is None:
+            return None
+        return _eig_level_set(self.pencil, self.alpha_const, r, lo, hi)
+
     def breakpoints(self, r: float, lo: float, hi: float) -> tuple[list[float], bool]:
         """Candidate gains where an eigenvalue may cross ``Re = -r``, and whether they are
         complete (every block covered by an exact method), so a coarse grid suffices."""
@@ -730,13 +854,20 @@ class _System:
         return pts, complete
 
 
-def _level_set(sysm: _System, r: float, lo: float, hi: float) -> tuple[Interval, ...]:
+def _level_set(
+    sysm: _System, r: float, lo: float, hi: float, k_ref: float | None = None
+) -> tuple[Interval, ...]:
     """:func:`level_set` of a system's margin, with its exact crossing candidates.
 
-    When every changing block has exact candidates (algebraic for small blocks, the
-    Nyquist test for large ones) a coarse grid of :data:`COARSE_GRID` points is enough;
-    otherwise the full :data:`GRID_POINTS` grid is used.
+    One gain-dependent block of more than :data:`FAST_BLOCK` coordinates: from one
+    eigendecomposition at ``k_ref`` (:meth:`_System.fast_level_set`) when that
+    applies.  Otherwise, when every changing block has exact candidates (algebraic
+    for small blocks, the Nyquist test for large ones) a coarse grid of
+    :data:`COARSE_GRID` points is enough, else the full :data:`GRID_POINTS` grid.
     """
+    fast = sysm.fast_level_set(r, lo, hi, k_ref)
+    if fast is not None:
+        return fast
     extra, complete = sysm.breakpoints(r, lo, hi)
     return level_set(
         sysm.margin_fn(r), lo, hi, extra, grid=COARSE_GRID if complete else GRID_POINTS
@@ -763,96 +894,312 @@ def _lu_if_conditioned(V: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndar
     return lu, piv
 
 
+class _PencilEig:
+    """One eigendecomposition ``A(k_r) = A0 + k_r A1 = V diag(lam) V^-1`` of a pencil with ``rank A1 <= 2``.
+
+    With ``A1 = U W`` (``U`` orthonormal, N x q) and ``G(s) = W (s I - A(k_r))^-1 U
+    = L diag(1 / (s - lam)) R`` (``L = W V``, ``R = V^-1 U``), ``s`` is an eigenvalue
+    of ``A(k_r + d)`` iff ``det(I - d G(s)) = 0``: after the O(N^3) decomposition,
+    every frequency costs O(N).  Built by :meth:`make`, which returns None when it
+    does not apply (rank above 2, ill-conditioned eigenvectors).
+    """
+
+    __slots__ = ("A0", "A1", "k", "lam", "V", "lu", "U", "W", "L", "R", "q")
+
+    def __init__(self, A0, A1, k, lam, V, lu, U, W, L, R):  # type: ignore[no-untyped-def]
+        self.A0, self.A1, self.k = A0, A1, k
+        self.lam, self.V, self.lu, self.U, self.W, self.L, self.R = lam, V, lu, U, W, L, R
+        self.q = U.shape[1]
+
+    @staticmethod
+    def make(
+        A0: np.ndarray, A1: np.ndarray, k_r: float, cond_limit: float = 1e10
+    ) -> _PencilEig | None:
+        n = A0.shape[0]
+        rng = np.random.default_rng(0)
+        Y = A1 @ rng.normal(size=(n, 4))
+        uy, sy, _ = np.linalg.svd(Y, full_matrices=False)
+        q = int(np.sum(sy > 1e-10 * max(sy[0], 1e-300)))
+        if q == 0 or q > 2:
+            return None
+        U = uy[:, :q]
+        W = U.T @ A1
+        if np.abs(A1 - U @ W).max() > 1e-9 * np.abs(A1).max():
+            return None
+        lam, V = np.linalg.eig(A0 + k_r * A1)
+        lu = _lu_if_conditioned(V, cond_limit)
+        if lu is None:
+            return None
+        L = W @ V  # q x N
+        R = scipy.linalg.lu_solve(lu, U.astype(complex))  # N x q
+        return _PencilEig(A0, A1, k_r, lam, V, lu, U, W, L, R)
+
+    @property
+    def matrix(self) -> np.ndarray:
+        return self.A0 + self.k * self.A1
+
+    def G(self, s: np.ndarray) -> np.ndarray:
+        """``G`` at the points ``s``: shape (len(s), q, q)."""
+        inv = 1.0 / (s[:, None] - self.lam[None, :])
+        return np.einsum("an,wn,nb->wab", self.L, inv, self.R)
+
+    def dG(self, s: complex) -> np.ndarray:
+        """``G'(s) = -L diag(1 / (s - lam)^2) R``."""
+        inv2 = 1.0 / (s - self.lam) ** 2
+        return -np.einsum("an,n,nb->ab", self.L, inv2, self.R)
+
+    def crossings(self, r: float, lo: float, hi: float) -> list[tuple[float, float]]:
+        """Pairs ``(k, w)`` in ``lo < k < hi`` where ``A(k)`` has the eigenvalue ``-r + i w``, ``w >= 0``.
+
+        On ``s = -r + i w`` a real ``d`` needs, for q = 1, ``Im G = 0`` (then ``d = 1/G``);
+        for q = 2, with ``t = tr G`` and ``D = det G``, ``d = Im t / Im D`` and
+        ``1 - d Re t + d^2 Re D = 0``.  The roots in ``w`` are bracketed on a log grid of
+        2,000 frequencies over ten decades and refined by Brent's method; ``w = 0`` is
+        solved directly.
+        """
+        q, k_r = self.q, self.k
+
+        def Gw(w: float) -> np.ndarray:
+            return self.G(np.array([-r + 1j * w]))[0]
+
+        def deltas(w: float) -> list[float]:
+            g = Gw(w)
+            if q == 1:
+                return [1.0 / g[0, 0].real] if g[0, 0] != 0 else []
+            t, dd = np.trace(g), np.linalg.det(g)
+            if w == 0.0:
+                roots = (
+                    np.roots([dd.real, -t.real, 1.0])
+                    if dd.real != 0
+                    else ([1.0 / t.real] if t.real != 0 else [])
+                )
+                return [
+                    float(x.real) for x in np.atleast_1d(roots) if abs(x.imag) < 1e-9 * abs(x)
+                ]
+            if dd.imag == 0:
+                return []
+            return [float(t.imag / dd.imag)]
+
+        def F(w: float) -> float:
+            g = Gw(w)
+            if q == 1:
+                return float(g[0, 0].imag)
+            t, dd = np.trace(g), np.linalg.det(g)
+            if dd.imag == 0:
+                return math.inf
+            d = t.imag / dd.imag
+            return float(1.0 - d * t.real + d * d * dd.real)
+
+        scale = float(np.max(np.abs(self.lam))) or 1.0
+        ws = np.geomspace(1e-6 * scale, 1e4 * scale, 2000)
+        gs = self.G(-r + 1j * ws)
+        if q == 1:
+            vals = gs[:, 0, 0].imag
+        else:
+            t = gs[:, 0, 0] + gs[:, 1, 1]
+            dd = gs[:, 0, 0] * gs[:, 1, 1] - gs[:, 0, 1] * gs[:, 1, 0]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                d = t.imag / dd.imag
+                vals = 1.0 - d * t.real + d * d * dd.real
+        out = [(k_r + d, 0.0) for d in deltas(0.0)]
+        for a, b, fa, fb in zip(ws[:-1], ws[1:], vals[:-1], vals[1:]):
+            if np.isfinite(fa) and np.isfinite(fb) and (fa < 0) != (fb < 0):
+                Fa, Fb = F(float(a)), F(float(b))
+                if not (math.isfinite(Fa) and math.isfinite(Fb)) or (Fa < 0) == (Fb < 0):
+                    continue  # a pole of F, or rounding: no crossing bracketed here
+                w = float(brentq(F, a, b, xtol=1e-15, rtol=1e-13))
+                for d in deltas(w):
+                    g = Gw(w)
+                    if abs(np.linalg.det(np.eye(q) - d * g)) < 1e-6:  # a root, not a pole of F
+                        out.append((k_r + d, w))
+        return [(k, w) for k, w in out if lo < k < hi]
+
+    def first_order_at_zero(self) -> bool | None:
+        """:meth:`_System.stable_as_k_to_zero` for this block, with the null spaces from the decomposition.
+
+        ``A0 = A(k_r) - k_r U W``: ``A0 x = 0`` iff ``x = k_r A(k_r)^-1 U c`` with
+        ``(I + k_r G(0)) c = 0``, so when ``I + k_r G(0) = 0`` (tested) the null spaces
+        have dimension ``q`` and are spanned by ``X = A(k_r)^-1 U = V diag(1/lam) R``
+        and ``Y^T = W A(k_r)^-1 = L diag(1/lam) V^-1``: O(N^2) instead of an SVD.  Both
+        are re-checked by their residuals, and ``q`` against the count of zero
+        eigenvalues of ``A0`` (one ``eigvals``, which also gives the nonzero spectrum
+        that must be stable).  None when a check fails (the caller then uses the SVD).
+        """
+        A0, A1, q = self.A0, self.A1, self.q
+        n = A0.shape[0]
+        scale = max(float(np.abs(A0).max()), float(np.abs(A1).max()), 1e-300)
+        if np.any(np.abs(self.lam) <= 1e-10 * scale):
+            return None
+        G0 = self.G(np.zeros(1, dtype=complex))[0]
+        if float(np.abs(np.eye(q) + self.k * G0).max()) > 1e-8:
+            return None
+        X = self.V @ (self.R / self.lam[:, None])  # N x q
+        Yt = scipy.linalg.lu_solve(self.lu, (self.L / self.lam[None, :]).T, trans=1).T  # q x N
+        xn, yn = float(np.abs(X).max()), float(np.abs(Yt).max())
+        if not (xn > 0 and yn > 0):
+            return None
+        if float(np.abs(A0 @ X).max()) > 1e-9 * n * scale * xn or float(
+            np.abs(Yt @ A0).max()
+        ) > 1e-9 * n * scale * yn:
+            return None
+        w = np.linalg.eigvals(A0)
+        small = np.abs(w) <= 1e-10 * scale
+        if int(np.sum(small)) != q:
+            return None
+        if np.any(w.real[~small] >= -1e-12 * scale):
+            return False
+        Gm = Yt @ X
+        if np.linalg.cond(Gm) > 1e8:
+            return None
+        lam1 = np.linalg.eigvals(np.linalg.solve(Gm, Yt @ A1 @ X)).real
+        if np.any(lam1 > 1e-9 * scale):
+            return False
+        if np.any(lam1 >= -1e-9 * scale):
+            return None
+        return True
+
+    def crossing_evidence(self, k: float, w: float, r: float) -> tuple[complex, float]:
+        """``ds/dk`` of the eigenvalue crossing at ``(k, s = -r + i w)``, and its eigenpair residual.
+
+        With ``M = I - d G(s)`` (``d = k - k_r``), ``F(s, d) = det M``:
+        ``ds/dd = -tr(adj(M) G(s)) / (d tr(adj(M) G'(s)))`` (implicit function).
+        The residual is ``|A(k) x - s x| / (|A(k)|_max N |x|)`` for
+        ``x = V diag(1 / (s - lam)) R c``, ``c`` the null vector of ``M``: computed
+        from ``A0`` and ``A1`` directly, so it re-checks the crossing independently of
+        the frequency search.
+        """
+        s = complex(-r, w)
+        d = k - self.k
+        g = self.G(np.array([s]))[0]
+        M = np.eye(self.q) - d * g
+        if self.q == 1:
+            adj = np.ones((1, 1), dtype=complex)
+            c = np.ones(1, dtype=complex)
+        else:
+            adj = np.array([[M[1, 1], -M[0, 1]], [-M[1, 0], M[0, 0]]])
+            c = np.linalg.svd(M)[2][-1].conj()
+        den = d * np.trace(adj @ self.dG(s))
+        dsdk = complex(-np.trace(adj @ g) / den) if den != 0 else complex(math.nan)
+        x = self.V @ ((self.R @ c) / (s - self.lam))
+        A = self.A0 + k * self.A1
+        res = A @ x - s * x
+        scale = float(np.abs(A).max()) * A.shape[0] * float(np.linalg.norm(x))
+        return dsdk, float(np.linalg.norm(res) / scale) if scale > 0 else math.inf
+
+
+def _polish_crossing(pe: _PencilEig, k: float, r: float) -> tuple[float, bool] | None:
+    """The root of the exact ``alpha(A0 + k A1) + r`` within ``k (1 +- POLISH_BRACKET)``.
+
+    Returns ``(root, increasing)`` (``alpha + r`` goes from negative to positive as
+    ``k`` grows), or None when it does not change sign over the bracket.
+    """
+    lo_k, hi_k = k * (1 - POLISH_BRACKET), k * (1 + POLISH_BRACKET)
+    a = _alpha(pe.A0 + lo_k * pe.A1) + r
+    b = _alpha(pe.A0 + hi_k * pe.A1) + r
+    if not ((a < 0) != (b < 0)):
+        return None
+    root = _root(lambda x: _alpha(pe.A0 + x * pe.A1) + r, lo_k, hi_k)
+    return root, a < 0
+
+
 def _nyquist_crossings(
     A0: np.ndarray, A1: np.ndarray, r: float, lo: float, hi: float
 ) -> list[float] | None:
     """Gains where an eigenvalue of ``A0 + k A1`` crosses ``Re = -r``, for ``rank A1 <= 2``.
 
-    With a reference gain ``k_r`` and ``A_r = A0 + k_r A1``, write ``A1 = U W``
-    (``U`` orthonormal, N x q) and ``G(s) = W (s I - A_r)^-1 U`` (q x q): ``s`` is an
-    eigenvalue of ``A(k_r + d)`` iff ``det(I - d G(s)) = 0``.  On ``s = -r + i w``, a
-    real ``d`` needs, for q = 1, ``Im G = 0`` (then ``d = 1/G``); for q = 2, with
-    ``t = tr G`` and ``D = det G``, ``d = Im t / Im D`` and ``1 - d Re t + d^2 Re D = 0``.
-    The roots in ``w`` are bracketed on a log grid and refined by Brent's method; ``w = 0``
-    is solved directly.  One eigendecomposition of ``A_r`` (O(N^3)), then O(N) per
-    frequency.  Returns None when it does not apply (rank above 2, ill-conditioned
-    eigenvectors); the caller then uses the full grid.
+    One eigendecomposition at the reference gain ``k_r = sqrt(lo hi)``
+    (:class:`_PencilEig`), then O(N) per frequency.  Returns None when it does not
+    apply (rank above 2, ill-conditioned eigenvectors); the caller then uses the
+    full grid.
     """
-    n = A0.shape[0]
-    rng = np.random.default_rng(0)
-    Y = A1 @ rng.normal(size=(n, 4))
-    uy, sy, _ = np.linalg.svd(Y, full_matrices=False)
-    q = int(np.sum(sy > 1e-10 * max(sy[0], 1e-300)))
-    if q == 0:
+    Y = A1 @ np.random.default_rng(0).normal(size=(A1.shape[0], 4))
+    if not np.any(Y):
         return []
-    if q > 2:
+    pe = _PencilEig.make(A0, A1, math.sqrt(lo * hi))
+    if pe is None:
         return None
-    U = uy[:, :q]
-    W = U.T @ A1
-    if np.abs(A1 - U @ W).max() > 1e-9 * np.abs(A1).max():
+    return [k for k, _ in pe.crossings(r, lo, hi)]
+
+
+def _eig_level_set(
+    pe: _PencilEig, const: float, r: float, lo: float, hi: float
+) -> tuple[Interval, ...] | None:
+    """The stabilizing set ``{k : alpha(A0 + k A1) < -r}`` from one eigendecomposition.
+
+    The number of eigenvalues with ``Re s >= -r`` is known at ``k_r`` (from ``lam``)
+    and changes only at the crossings (:meth:`_PencilEig.crossings`), by 1 for a
+    real crossing and 2 for a complex pair, with the sign of ``Re ds/dk``: so every
+    segment between crossings is classified without another eigenvalue computation,
+    and the interval ends are the crossing gains.  Each crossing is re-checked by
+    its eigenpair residual (at most :data:`CROSSING_RESIDUAL_RTOL`); one that fails
+    it (ill-conditioned eigenvectors make ``G`` inexact) is refined as the root of
+    the exact ``alpha(k) + r`` (dense eigenvalues, Brent's method) within a factor
+    ``1 +- POLISH_BRACKET`` of it, where ``alpha + r`` must change sign, and the sign
+    change gives the direction.  Returns None (the caller uses :func:`level_set`) on a
+    tangency (``|Re ds/dk|`` below :data:`TANGENT_RTOL` of ``|ds/dk|``), a crossing
+    that neither passes the residual nor brackets a root, a crossing at ``k_r``, or
+    a negative count.  ``const`` is the spectral abscissa of the gain-independent
+    blocks (stable set empty unless ``const < -r``).
+    """
+    if not const + r < 0:
+        return ()
+    k_r = pe.k
+    events: list[tuple[float, int]] = []
+    for k, w in pe.crossings(r, lo, hi):
+        if abs(k - k_r) <= 1e-9 * k_r:
+            return None
+        dsdk, res = pe.crossing_evidence(k, w, r)
+        if not (math.isfinite(dsdk.real) and res <= CROSSING_RESIDUAL_RTOL):
+            polished = _polish_crossing(pe, k, r)
+            if polished is None:
+                return None
+            k, up = polished
+            if abs(k - k_r) <= 1e-9 * k_r:
+                return None
+            events.append((k, (1 if up else -1) * (2 if w > 0 else 1)))
+            continue
+        if abs(dsdk.real) <= TANGENT_RTOL * abs(dsdk):
+            return None
+        events.append((k, (1 if dsdk.real > 0 else -1) * (2 if w > 0 else 1)))
+    events.sort()
+    # merge simultaneous crossings (one gain, several eigenvalues)
+    ks: list[float] = []
+    ds: list[int] = []
+    for k, dlt in events:
+        if ks and k <= ks[-1] * (1 + 1e-9):
+            ds[-1] += dlt
+        else:
+            ks.append(k)
+            ds.append(dlt)
+    A_r = pe.matrix
+    alpha_r = float(pe.lam.real.max())
+    n_ref = int(np.sum(pe.lam.real >= -r))
+    i_ref = sum(1 for k in ks if k < k_r)  # segment index of k_r
+    counts = [0] * (len(ks) + 1)
+    counts[i_ref] = n_ref
+    for i in range(i_ref, len(ks)):
+        counts[i + 1] = counts[i] + ds[i]
+    for i in range(i_ref - 1, -1, -1):
+        counts[i] = counts[i + 1] - ds[i]
+    if min(counts) < 0:
         return None
-    k_r = math.sqrt(lo * hi)
-    Ar = A0 + k_r * A1
-    lam, V = np.linalg.eig(Ar)
-    lu = _lu_if_conditioned(V, 1e10)
-    if lu is None:
-        return None
-    L = W @ V  # q x N
-    R = scipy.linalg.lu_solve(lu, U.astype(complex))  # N x q
-
-    def G(w: np.ndarray) -> np.ndarray:  # (len(w), q, q)
-        inv = 1.0 / ((-r + 1j * w)[:, None] - lam[None, :])
-        return np.einsum("an,wn,nb->wab", L, inv, R)
-
-    def deltas(w: float) -> list[float]:
-        g = G(np.array([w]))[0]
-        if q == 1:
-            return [1.0 / g[0, 0].real] if g[0, 0] != 0 else []
-        t, dd = np.trace(g), np.linalg.det(g)
-        if w == 0.0:
-            roots = (
-                np.roots([dd.real, -t.real, 1.0])
-                if dd.real != 0
-                else ([1.0 / t.real] if t.real != 0 else [])
-            )
-            return [float(x.real) for x in np.atleast_1d(roots) if abs(x.imag) < 1e-9 * abs(x)]
-        if dd.imag == 0:
-            return []
-        return [float(t.imag / dd.imag)]
-
-    def F(w: float) -> float:
-        g = G(np.array([w]))[0]
-        if q == 1:
-            return float(g[0, 0].imag)
-        t, dd = np.trace(g), np.linalg.det(g)
-        if dd.imag == 0:
-            return math.inf
-        d = t.imag / dd.imag
-        return float(1.0 - d * t.real + d * d * dd.real)
-
-    scale = float(np.max(np.abs(lam))) or 1.0
-    ws = np.geomspace(1e-6 * scale, 1e4 * scale, 2000)
-    gs = G(ws)
-    if q == 1:
-        vals = gs[:, 0, 0].imag
-    else:
-        t = gs[:, 0, 0] + gs[:, 1, 1]
-        dd = gs[:, 0, 0] * gs[:, 1, 1] - gs[:, 0, 1] * gs[:, 1, 0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            d = t.imag / dd.imag
-            vals = 1.0 - d * t.real + d * d * dd.real
-    out = [k_r + d for d in deltas(0.0)]
-    for a, b, fa, fb in zip(ws[:-1], ws[1:], vals[:-1], vals[1:]):
-        if np.isfinite(fa) and np.isfinite(fb) and (fa < 0) != (fb < 0):
-            Fa, Fb = F(float(a)), F(float(b))
-            if not (math.isfinite(Fa) and math.isfinite(Fb)) or (Fa < 0) == (Fb < 0):
-                continue  # a pole of F, or rounding: no crossing bracketed here
-            w = float(brentq(F, a, b, xtol=1e-15, rtol=1e-13))
-            for d in deltas(w):
-                g = G(np.array([w]))[0]
-                if abs(np.linalg.det(np.eye(q) - d * g)) < 1e-6:  # a root, not a pole of F
-                    out.append(k_r + d)
-    return [k for k in out if lo < k < hi]
+    stable = [c == 0 for c in counts]
+    stable[i_ref] = n_ref == 0 and alpha_r + r + _eps(A_r) < 0
+    if n_ref == 0 and not stable[i_ref]:
+        return None  # on the threshold at k_r: let the level set decide
+    ends = [None, *ks, None]
+    out: list[Interval] = []
+    i = 0
+    while i < len(stable):
+        if not stable[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(stable) and stable[j + 1]:
+            j += 1
+        out.append(Interval(ends[i], ends[j + 1]))
+        i = j + 1
+    return tuple(out)
 
 
 def level_set(
@@ -1179,14 +1526,14 @@ def synthesize(
                 )
             )
             continue
-        intervals = _level_set(sysm, 0.0, lo, hi)
+        # the fast path's one eigendecomposition is taken at the gain likely to be used
+        k_ref = ref if missing else float(gains[new[0]])  # type: ignore[arg-type]
+        intervals = _level_set(sysm, 0.0, lo, hi, k_ref)
         if not intervals:
             status, kmin = "none", None
         elif intervals[0].low is not None:
             status, kmin = "boundary", intervals[0].low
-        elif sysm.stable_as_k_to_zero() and all(
-            sysm.margin_fn(0.0)(lo * 10.0**-j) < 0 for j in (1, 2, 3)
-        ):
+        elif _stable_below(sysm, lo):
             # stable at the bottom of the range and, to first order, for every smaller k
             status, kmin = "zero", 0.0
             if st.case == "unilateral" and len(st.agents) == 1:
@@ -1204,7 +1551,7 @@ def synthesize(
         kmr = best_rate = best_k = None
         rate_intervals: tuple[Interval, ...] = ()
         if min_rate is not None:
-            rate_intervals = _level_set(sysm, min_rate, lo, hi)
+            rate_intervals = _level_set(sysm, min_rate, lo, hi, k_ref)
             if rate_intervals:
                 kmr = rate_intervals[0].low if rate_intervals[0].low is not None else lo
             else:
@@ -1275,7 +1622,17 @@ def synthesize(
         if gk is not None:
             fixed_now = {k: float(gains[k]) for k in struct.active}  # type: ignore[arg-type]
             done = _System(
-                formation, target, placed, fixed_now, {}, unit, cache, dirty, True, structure=stx
+                formation,
+                target,
+                placed,
+                fixed_now,
+                {},
+                unit,
+                cache,
+                dirty,
+                True,
+                structure=stx,
+                eig_hint=sysm.pencil,
             )
             a_chosen = done.alpha_const
             certified = bool(done.const_ok and a_chosen < 0 and done.n_sinks == 1)
@@ -1437,6 +1794,32 @@ def synthesize(
             "safety": SAFETY,
         },
     )
+
+
+def _stable_below(sysm: _System, lo: float) -> bool:
+    """Whether the system is stable for every gain in ``(0, lo)``.
+
+    To first order as ``k -> 0`` (:meth:`_System.stable_as_k_to_zero`), and on
+    ``[lo / 1000, lo]`` with the stability margin of :func:`_eps` at
+    ``lo / 10, lo / 100, lo / 1000``.  With the fast path's eigendecomposition the
+    segment is checked by its crossings (none there) and the margin at ``lo / 1000``
+    only, where it is smallest (the joining agent's eigenvalues leave zero in
+    proportion to ``k``).
+    """
+    if not sysm.stable_as_k_to_zero():
+        return False
+    f = sysm.margin_fn(0.0)
+    pe = sysm.pencil
+    if pe is not None:
+        below = _eig_level_set(pe, sysm.alpha_const, 0.0, lo * 1e-3, max(lo, pe.k) * 2.0)
+        if below is not None:
+            return (
+                bool(below)
+                and below[0].low is None
+                and (below[0].high is None or below[0].high > lo)
+                and f(lo * 1e-3) < 0
+            )
+    return all(f(lo * 10.0**-j) < 0 for j in (1, 2, 3))
 
 
 def _best_rate(sysm: _System, lo: float, hi: float) -> tuple[float, float]:
@@ -1803,20 +2186,27 @@ def certify_steps(
 ) -> tuple[StepStability, ...]:
     """Certify every intermediate formation of ``merge`` at fixed ``gains``.
 
-    Uses the SCC block structure: each step re-analyses only the blocks whose
-    rows changed, each with a Lyapunov certificate re-checked independently
-    (:func:`hetform.dynamics.lyapunov_certificate`).  A step is certified when
-    every block is, and the sub-formation has a single sink component.
+    Uses the SCC block structure, kept incrementally (:class:`_Structure`): each
+    step re-analyses only the blocks whose rows changed, each with a certificate
+    re-checked independently (:func:`hetform.dynamics.lyapunov_certificate`, or
+    :func:`hetform.dynamics.eigenvector_certificate` above :data:`FAST_BLOCK`
+    coordinates).  A step is certified when every block is, and the sub-formation
+    has a single sink component.
     """
     unit = edge_blocks(formation, target, np.ones(formation.m))
     cache: dict[frozenset[int], tuple[float, bool]] = {}
     placed: list[int] = []
     out = []
+    struct = _Structure(formation)
     for si, st in enumerate(merge.steps):
         placed = placed + list(st.agents)
+        active = struct.add(st.agents)
         dirty = frozenset(st.agents) | {formation.edges[k].tail for k in st.edges}
-        fixed = {k: float(gains[k]) for k in _edges_among(formation, placed)}
-        sysm = _System(formation, target, placed, fixed, {}, unit, cache, dirty, True)
+        dirty = dirty | {formation.edges[k].tail for k in active}
+        fixed = {k: float(gains[k]) for k in struct.active}
+        sysm = _System(
+            formation, target, placed, fixed, {}, unit, cache, dirty, True, structure=struct
+        )
         a = sysm.alpha_const
         out.append(
             StepStability(

@@ -72,3 +72,17 @@ def test_local_step_checker_keeps_every_step_certified():
     steps = certify_steps(f, f.sketch(), merge_order(f), [1.0] * f.m)
     assert steps and all(s.certified for s in steps)
     assert any(s.case != "unilateral" for s in steps)
+
+
+def test_cli_generate_no_certify_is_marked(tmp_path):
+    out = tmp_path / "g.yaml"
+    r = CliRunner().invoke(
+        app, ["generate", "--agents", "12", "--seed", "3", "--no-certify", "-o", str(out)]
+    )
+    assert r.exit_code == 0, r.output
+    text = out.read_text()
+    assert "--no-certify" in text.splitlines()[0]
+    # the same formation as the library call without certification
+    f = grow(12, seed=3, gains=1.0, certify=False)
+    g = load_spec_text(text).formation
+    assert g is not None and np.allclose(g.sketch(), f.sketch(), rtol=1e-11, atol=1e-9)

@@ -1,0 +1,279 @@
+"""The one-eigendecomposition path of large interconnection steps, against independent answers.
+
+Synthetic pencils with known stabilizing sets (hidden by a random similarity), the
+eigenvector certificate against the Lyapunov solver, the anchor reduction against the
+orthonormal one, and whole syntheses with the fast path against the dense level set.
+"""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+
+import hetform.synthesis as syn
+from hetform.dynamics import check_certificate, eigenvector_certificate, lyapunov_certificate
+from hetform.generate import grow
+from hetform.structure import merge_order
+
+LO, HI = 1e-3, 1e3
+
+
+def _hidden(blocks0, blocks1, n_rest=110, seed=0):
+    """``T blockdiag(B0, C) T^-1`` and ``T blockdiag(B1, 0) T^-1``: the pencil's set is B's."""
+    rng = np.random.default_rng(seed)
+    C = -np.diag(rng.uniform(0.8, 3.0, n_rest)) + 0.2 * rng.normal(size=(n_rest, n_rest)) / n_rest**0.5
+    b = blocks0.shape[0]
+    A0 = np.zeros((b + n_rest, b + n_rest))
+    A1 = np.zeros_like(A0)
+    A0[:b, :b], A0[b:, b:] = blocks0, C
+    A1[:b, :b] = blocks1
+    T = np.eye(b + n_rest) + 0.3 * rng.normal(size=A0.shape) / math.sqrt(b + n_rest)
+    Ti = np.linalg.inv(T)
+    return T @ A0 @ Ti, T @ A1 @ Ti
+
+
+def _fast(A0, A1, k_ref, r=0.0, lo=LO, hi=HI):
+    pe = syn._PencilEig.make(A0, A1, k_ref)
+    assert pe is not None
+    return syn._eig_level_set(pe, -math.inf, r, lo, hi)
+
+
+def _assert_intervals(got, want, rtol=1e-7):
+    assert got is not None and len(got) == len(want), (got, want)
+    for g, (a, b) in zip(got, want, strict=True):
+        for x, y in ((g.low, a), (g.high, b)):
+            assert (x is None) == (y is None), (got, want)
+            if x is not None:
+                assert x == pytest.approx(y, rel=rtol)
+
+
+# ------------------------------------------------------------ known stabilizing sets
+def test_real_crossing_rank1():
+    # B(k) = diag(1 - k, -1): stable iff k > 1 (a real eigenvalue crosses 0 at k = 1)
+    A0, A1 = _hidden(np.diag([1.0, -1.0]), np.diag([-1.0, 0.0]))
+    for k_ref in (0.3, 4.0):
+        _assert_intervals(_fast(A0, A1, k_ref), [(1.0, None)])
+
+
+def test_complex_pair_and_real_crossing():
+    # companion [[0, 1], [-(5 - k), -(k - 1)]]: stable iff 1 < k < 5; at k = 1 a pair
+    # crosses at +-2i, at k = 5 a real eigenvalue crosses at 0 (Routh-Hurwitz)
+    B0 = np.array([[0.0, 1.0], [-5.0, 1.0]])
+    B1 = np.array([[0.0, 0.0], [1.0, -1.0]])
+    A0, A1 = _hidden(B0, B1, seed=1)
+    for k_ref in (0.1, 2.0, 30.0):
+        _assert_intervals(_fast(A0, A1, k_ref), [(1.0, 5.0)])
+
+
+def test_rank2_two_intervals():
+    # diag(1 - k, k - 2): stable iff 1 < k < 2; for Re s < -r the ends move to 1 + r and
+    # 2 - r (r = 0.2: 1.2 and 1.8; r = 0.5: both 1.5, an empty set)
+    B0 = np.diag([1.0, -2.0])
+    B1 = np.diag([-1.0, 1.0])
+    A0, A1 = _hidden(B0, B1, seed=2)
+    _assert_intervals(_fast(A0, A1, 1.4), [(1.0, 2.0)])
+    assert _fast(A0, A1, 1.4, r=0.5) == ()
+    _assert_intervals(_fast(A0, A1, 1.4, r=0.2), [(1.2, 1.8)])
+
+
+def test_unstable_constant_part_gives_nothing():
+    A0, A1 = _hidden(np.diag([1.0, -1.0]), np.diag([-1.0, 0.0]))
+    pe = syn._PencilEig.make(A0, A1, 2.0)
+    assert syn._eig_level_set(pe, 0.1, 0.0, LO, HI) == ()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_pencils_match_dense_level_set(seed):
+    # random stable A0 with a rank-2 A1: the dense level set (grid + Brent on the
+    # spectral abscissa from eigvals) is the independent answer
+    rng = np.random.default_rng(seed)
+    n = 60
+    A0 = rng.normal(size=(n, n)) / math.sqrt(n) - 1.2 * np.eye(n)
+    A1 = np.outer(rng.normal(size=n), rng.normal(size=n)) + np.outer(
+        rng.normal(size=n), rng.normal(size=n)
+    )
+    A1 /= np.abs(A1).max()
+    pe = syn._PencilEig.make(A0, A1, 1.0)
+    assert pe is not None
+    got = syn._eig_level_set(pe, -math.inf, 0.0, LO, HI)
+
+    def both(k):  # (classifying margin with the stability tolerance, exact abscissa)
+        A = A0 + k * A1
+        a = float(np.max(np.linalg.eigvals(A).real))
+        return a + syn._eps(A), a
+
+    def f(k):
+        return both(k)[0]
+
+    f.both = both
+    f.exact = lambda k: both(k)[1]
+    want = syn.level_set(f, LO, HI, grid=401)
+    assert got is not None
+    assert len(got) == len(want), (got, want)
+    for g, w in zip(got, want, strict=True):
+        for x, y in ((g.low, w.low), (g.high, w.high)):
+            assert (x is None) == (y is None)
+            if x is not None:
+                assert x == pytest.approx(y, rel=1e-6)
+
+
+def test_crossing_evidence_direction_and_residual():
+    B0 = np.array([[0.0, 1.0], [-5.0, 1.0]])
+    B1 = np.array([[0.0, 0.0], [1.0, -1.0]])
+    A0, A1 = _hidden(B0, B1, seed=3)
+    pe = syn._PencilEig.make(A0, A1, 2.0)
+    cr = sorted(pe.crossings(0.0, LO, HI))
+    assert [round(k, 9) for k, _ in cr] == [1.0, 5.0]
+    (k1, w1), (k5, w5) = cr
+    assert w1 == pytest.approx(2.0, rel=1e-9) and w5 == 0.0
+    d1, r1 = pe.crossing_evidence(k1, w1, 0.0)
+    d5, r5 = pe.crossing_evidence(k5, w5, 0.0)
+    # at k = 1: s = (-(k-1) +- sqrt(...)) / 2, so d Re s / dk = -1/2 (the pair enters the LHP)
+    assert d1.real == pytest.approx(-0.5, rel=1e-6)
+    # at k = 5: the real root s = c / b... ds/dk = 1 / (k - 1) = 1/4 (leaves the LHP)
+    assert d5.real == pytest.approx(0.25, rel=1e-6)
+    assert r1 < 1e-12 and r5 < 1e-12
+
+
+# ------------------------------------------------------------ certificates and reductions
+@pytest.mark.parametrize("seed", range(5))
+def test_eigenvector_certificate_agrees_with_lyapunov(seed):
+    rng = np.random.default_rng(seed)
+    n = 40
+    A = rng.normal(size=(n, n)) / math.sqrt(n) - (0.6 + 0.3 * seed) * np.eye(n)
+    alpha = float(np.max(np.linalg.eigvals(A).real))
+    e = eigenvector_certificate(A, *np.linalg.eig(A))
+    lyap = lyapunov_certificate(A)
+    assert e.valid == lyap.valid == (alpha < 0)
+    if e.valid:
+        assert check_certificate(A, e.P).ok
+        assert e.margin == pytest.approx(-alpha, rel=1e-9)
+        # the certified rate of the generalized eigenproblem equals -alpha for this P
+        L = A.T @ e.P + e.P @ A
+        import scipy.linalg
+
+        gamma = -0.5 * float(scipy.linalg.eigh(0.5 * (L + L.T), e.P, eigvals_only=True)[-1])
+        assert gamma == pytest.approx(-alpha, rel=1e-6)
+
+
+def test_eigenvector_certificate_rejects_unstable_and_defective():
+    A = np.diag([-1.0, 0.5])
+    assert not eigenvector_certificate(A, *np.linalg.eig(A)).valid
+    J = np.array([[-1.0, 1.0], [0.0, -1.0]])  # a Jordan block: V is singular
+    assert not eigenvector_certificate(J, *np.linalg.eig(J)).valid
+
+
+@pytest.mark.parametrize("cls", ["heterogeneous", "distance-only", "bearing-only"])
+def test_householder_reduction_is_the_orthonormal_one(cls):
+    # the same basis as numpy's complete QR of the trivial motions, so the same matrix
+    from hetform.rigidity import trivial_basis
+
+    rng = np.random.default_rng(5)
+    p = rng.normal(size=(70, 2)) * 10
+    T = trivial_basis(p, cls)
+    Q = np.linalg.qr(T, mode="complete")[0][:, T.shape[1] :]
+    A = rng.normal(size=(140, 140))
+    np.testing.assert_allclose(syn._householder_reduce(A, T), Q.T @ A @ Q, atol=1e-12)
+
+
+# ------------------------------------------------------------ whole syntheses
+def _without_fast_path(monkeypatch):
+    monkeypatch.setattr(syn, "FAST_BLOCK", 10**9)
+
+
+@pytest.mark.slow
+def test_synthesis_fast_path_matches_dense(monkeypatch):
+    # sinks of more than FAST_BLOCK coordinates: every step's status, minimal gain,
+    # intervals and certificate as the dense level set gives them
+    f = grow(150, seed=4, interconnection_share=0.6)
+    p = f.sketch()
+    mo = merge_order(f)
+    fast = syn.synthesize(f, p, mo, margins=False)
+    big = [s for s in fast.steps if s.block_size > syn.FAST_BLOCK]
+    assert len(big) >= 10
+    _without_fast_path(monkeypatch)
+    dense = syn.synthesize(f, p, mo, margins=False)
+    for a, b in zip(fast.steps, dense.steps, strict=True):
+        assert a.min_gain_status == b.min_gain_status, a.index
+        assert a.certified == b.certified, a.index
+        assert a.gain == pytest.approx(b.gain, rel=1e-9)
+        assert len(a.stabilizing_intervals) == len(b.stabilizing_intervals), a.index
+        for x, y in zip(a.stabilizing_intervals, b.stabilizing_intervals, strict=True):
+            for u, v in ((x.low, y.low), (x.high, y.high)):
+                assert (u is None) == (v is None)
+                if u is not None:
+                    assert u == pytest.approx(v, rel=1e-7)
+        if a.spectral_abscissa is not None:
+            assert a.spectral_abscissa == pytest.approx(b.spectral_abscissa, rel=1e-6, abs=1e-12)
+    assert fast.final is not None and fast.final.certified == dense.final.certified
+
+
+def test_first_order_at_zero_matches_svd_path():
+    # the pencil's Kato test against the SVD one on every large interconnection step
+    f = grow(120, seed=1, interconnection_share=0.8)
+    p = f.sketch()
+    seen = []
+    orig = syn._stable_below
+
+    def spy(sysm, lo):
+        pe = sysm.pencil
+        if pe is not None:
+            fast = pe.first_order_at_zero()
+            sysm.pencil = None
+            slow = sysm.stable_as_k_to_zero()
+            sysm.pencil = pe
+            seen.append((fast, slow))
+        return orig(sysm, lo)
+
+    syn._stable_below = spy
+    try:
+        syn.synthesize(f, p, merge_order(f), margins=False)
+    finally:
+        syn._stable_below = orig
+    decided = [(a, b) for a, b in seen if a is not None]
+    assert len(decided) >= 5
+    assert all(a == b for a, b in decided), decided
+
+
+# ------------------------------------------------------------ the generator's sink
+def _sink_and_c2(f):
+    g = nx.DiGraph([(e.tail, e.head) for e in f.edges])
+    sink = max(nx.strongly_connected_components(g), key=len)
+    # v joined by interconnection iff an earlier agent measures it (edge a -> v, a < v)
+    inter = {v for v in range(2, f.n) if any(e.head == v and e.tail < v for e in f.edges)}
+    return sink, inter
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_generator_c2_joins_the_two_coleaders(seed):
+    f = grow(80, seed=seed, interconnection_share=0.4, certify=False)
+    sink, inter = _sink_and_c2(f)
+    assert inter and sink == {0, 1} | inter
+    # the paper's Proposition 1: a -> v -> b with a and b the two co-leaders (the agents
+    # with one constraint) of the formation before v joined
+    out = [0] * f.n
+    out[0] = out[1] = 1
+    for v in range(2, f.n):
+        heads = [e.head for e in f.edges if e.tail == v and e.head < v]
+        tails = [e.tail for e in f.edges if e.head == v and e.tail < v]
+        coleaders = {a for a in range(v) if out[a] == 1}
+        if v in inter:
+            assert len(coleaders) == 2 and {tails[0], heads[0]} == coleaders
+            out[tails[0]] += 1
+        out[v] = len(heads)
+
+
+def test_generator_second_neighbour_options():
+    sizes = {}
+    for mode in ("coleader", "sink", "any"):
+        f = grow(80, seed=1, interconnection_share=0.4, certify=False, c2_second=mode)
+        sink, inter = _sink_and_c2(f)
+        sizes[mode] = len(sink)
+        if mode != "any":
+            assert sink == {0, 1} | inter
+    assert sizes["any"] > sizes["sink"]
+    with pytest.raises(ValueError, match="c2_second"):
+        grow(5, c2_second="leader")
