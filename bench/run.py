@@ -241,7 +241,9 @@ def plan(args: argparse.Namespace) -> list[tuple[str, list[tuple[str, int]]]]:
         for n in sizes([100, 1000, 10_000, 100_000], [100, 1000]):
             groups.append(("check", [("check", n), ("naive-check", n)]))
     if args.only in (None, "gains"):
-        for n in sizes([100, 1000, 10_000], [100]):
+        # 10,000 is not in the default list: generating it (certifying every interconnection
+        # step on a sink of about 1,000 agents) alone is estimated at half an hour or more
+        for n in sizes([100, 1000], [100]):
             groups.append(("gains", [("gains", n), ("naive-gains", n)]))
     if args.only in (None, "simulate"):
         groups.append(("simulate", [("simulate", SIM_AGENTS), ("naive-simulate", SIM_AGENTS)]))
