@@ -85,7 +85,9 @@ def _distance_only(f):  # type: ignore[no-untyped-def]
 
 
 # ---------------------------------------------------------------- worker side
-def worker(kind: str, n: int, naive_budget: float, gains_share: float = GAINS_SHARE) -> dict[str, Any]:
+def worker(
+    kind: str, n: int, naive_budget: float, gains_share: float = GAINS_SHARE
+) -> dict[str, Any]:
     """Build the input for ``kind``, time the call, return the measurements."""
     import dataclasses
 

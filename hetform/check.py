@@ -681,6 +681,8 @@ def gains_report_dict(g: GainsReport) -> dict[str, object]:
             "spectral_abscissa": _f(s.spectral_abscissa),
             "rate": _f(s.rate),
             "certified": bool(s.certified),
+            "block_size": int(s.block_size),
+            "interval_method": s.method,
             "min_rate_gain": _f(s.min_rate_gain),
             "best_rate": _f(s.best_rate),
             "notes": list(s.notes),

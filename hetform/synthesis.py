@@ -204,6 +204,10 @@ class StepGains:
     best_rate: float | None = None
     best_rate_gain: float | None = None
     notes: tuple[str, ...] = ()
+    #: How the stabilizing intervals were computed: ``"crossings"`` (one
+    #: eigendecomposition, :func:`_eig_level_set`), ``"level-set"`` (grid and Brent on
+    #: the spectral abscissa, :func:`level_set`) or ``"none"`` (no new edge).
+    method: str = "level-set"
 
     @property
     def rate(self) -> float | None:
@@ -493,6 +497,7 @@ class _System:
     ):
         self.agents = agents
         self.pencil: _PencilEig | None = None  # set by :meth:`fast_level_set`
+        self.used_crossings = False  # an interval set came from :func:`_eig_level_set`
         if structure is not None and self._init_fast(
             formation, target, fixed, free, unit_blocks, cache, dirty, certify, structure, eig_hint
         ):
@@ -835,7 +840,10 @@ class _System:
             self.pencil = _PencilEig.make(b.A0, b.A1, k, FAST_COND_LIMIT)
         if self.pencil is None:
             return None
-        return _eig_level_set(self.pencil, self.alpha_const, r, lo, hi)
+        out = _eig_level_set(self.pencil, self.alpha_const, r, lo, hi)
+        if out is not None and r == 0.0:
+            self.used_crossings = True
+        return out
 
     def breakpoints(self, r: float, lo: float, hi: float) -> tuple[list[float], bool]:
         """Candidate gains where an eigenvalue may cross ``Re = -r``, and whether they are
@@ -973,9 +981,7 @@ class _PencilEig:
                     if dd.real != 0
                     else ([1.0 / t.real] if t.real != 0 else [])
                 )
-                return [
-                    float(x.real) for x in np.atleast_1d(roots) if abs(x.imag) < 1e-9 * abs(x)
-                ]
+                return [float(x.real) for x in np.atleast_1d(roots) if abs(x.imag) < 1e-9 * abs(x)]
             if dd.imag == 0:
                 return []
             return [float(t.imag / dd.imag)]
@@ -1038,9 +1044,10 @@ class _PencilEig:
         xn, yn = float(np.abs(X).max()), float(np.abs(Yt).max())
         if not (xn > 0 and yn > 0):
             return None
-        if float(np.abs(A0 @ X).max()) > 1e-9 * n * scale * xn or float(
-            np.abs(Yt @ A0).max()
-        ) > 1e-9 * n * scale * yn:
+        if (
+            float(np.abs(A0 @ X).max()) > 1e-9 * n * scale * xn
+            or float(np.abs(Yt @ A0).max()) > 1e-9 * n * scale * yn
+        ):
             return None
         w = np.linalg.eigvals(A0)
         small = np.abs(w) <= 1e-10 * scale
@@ -1523,6 +1530,7 @@ def synthesize(
                     a,
                     bool(done.const_ok and a < 0 and done.n_sinks == 1),
                     sysm.size,
+                    method="none",
                 )
             )
             continue
@@ -1672,6 +1680,7 @@ def synthesize(
                 spectral_abscissa=a_chosen,
                 certified=bool(certified),
                 block_size=sysm.size,
+                method="crossings" if sysm.used_crossings else "level-set",
                 min_rate_gain=kmr,
                 best_rate=best_rate,
                 best_rate_gain=best_k,

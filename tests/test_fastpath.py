@@ -24,7 +24,10 @@ LO, HI = 1e-3, 1e3
 def _hidden(blocks0, blocks1, n_rest=110, seed=0):
     """``T blockdiag(B0, C) T^-1`` and ``T blockdiag(B1, 0) T^-1``: the pencil's set is B's."""
     rng = np.random.default_rng(seed)
-    C = -np.diag(rng.uniform(0.8, 3.0, n_rest)) + 0.2 * rng.normal(size=(n_rest, n_rest)) / n_rest**0.5
+    C = (
+        -np.diag(rng.uniform(0.8, 3.0, n_rest))
+        + 0.2 * rng.normal(size=(n_rest, n_rest)) / n_rest**0.5
+    )
     b = blocks0.shape[0]
     A0 = np.zeros((b + n_rest, b + n_rest))
     A1 = np.zeros_like(A0)
@@ -194,8 +197,11 @@ def test_synthesis_fast_path_matches_dense(monkeypatch):
     fast = syn.synthesize(f, p, mo, margins=False)
     big = [s for s in fast.steps if s.block_size > syn.FAST_BLOCK]
     assert len(big) >= 10
+    assert sum(s.method == "crossings" for s in big) >= 10
+    assert all(s.method != "crossings" for s in fast.steps if s.block_size <= syn.FAST_BLOCK)
     _without_fast_path(monkeypatch)
     dense = syn.synthesize(f, p, mo, margins=False)
+    assert all(s.method in ("level-set", "none") for s in dense.steps)
     for a, b in zip(fast.steps, dense.steps, strict=True):
         assert a.min_gain_status == b.min_gain_status, a.index
         assert a.certified == b.certified, a.index
@@ -277,3 +283,29 @@ def test_generator_second_neighbour_options():
     assert sizes["any"] > sizes["sink"]
     with pytest.raises(ValueError, match="c2_second"):
         grow(5, c2_second="leader")
+
+
+def test_gains_json_reports_block_size_and_method(tmp_path):
+    # the evidence of each step says how large the analysed block was and how its
+    # intervals were found
+    import json
+
+    from typer.testing import CliRunner
+
+    from hetform.cli import app
+    from hetform.writespec import formation_yaml
+
+    f = grow(70, seed=2, interconnection_share=0.9, gains=1.0)
+    spec = tmp_path / "g.yaml"
+    spec.write_text(formation_yaml(f, comment="test"))
+    r = CliRunner().invoke(app, ["gains", str(spec), "--format", "json"])
+    assert r.exit_code in (0, 1), r.output
+    steps = json.loads(r.stdout)["files"][0]["steps"]
+    assert steps[0]["interval_method"] in ("level-set", "none")
+    sizes = [s["block_size"] for s in steps]
+    assert all(isinstance(b, int) and b >= 0 for b in sizes)
+    big = [s for s in steps if s["block_size"] > syn.FAST_BLOCK]
+    assert big and any(s["interval_method"] == "crossings" for s in big)
+    assert all(
+        s["interval_method"] != "crossings" for s in steps if s["block_size"] <= syn.FAST_BLOCK
+    )
