@@ -42,6 +42,11 @@ DENSE_RANK_AGENTS = 200
 #: Largest formation for which ``check`` also certifies the stability of every
 #: enumerated realization other than the selected one (each is a full analysis).
 REALIZATION_STABILITY_AGENTS = 500
+#: ``check`` certifies the spec's gains only when the largest strongly connected component
+#: of the sensing digraph has at most this many coordinates (2 per agent): every merge step
+#: that changes it costs dense O(b^3) work, so beyond it the run would take hours; a
+#: ``stability-unchecked`` warning says so.
+STABILITY_BLOCK_LIMIT = 1200
 
 STATUS_CERTIFIED = "certified"
 STATUS_FAILED = "failed"
@@ -238,6 +243,24 @@ def _stability(
         return None, (), ()
     if shape.positions is None or not gen.rigid:
         return None, (), ()
+    import networkx as nx
+
+    digraph = nx.DiGraph()
+    digraph.add_nodes_from(range(formation.n))
+    digraph.add_edges_from((e.tail, e.head) for e in formation.edges)
+    biggest = max((len(c) for c in nx.strongly_connected_components(digraph)), default=0)
+    if 2 * biggest > STABILITY_BLOCK_LIMIT:
+        findings.append(
+            Finding(
+                "stability-unchecked",
+                "warning",
+                f"the spec's gains were not certified: the largest strongly connected component "
+                f"has {biggest} agents ({2 * biggest} coordinates, above the limit of "
+                f"{STABILITY_BLOCK_LIMIT}); each merge step that changes it costs dense O(b^3) "
+                "work. `hetform gains` analyses it without this limit",
+            )
+        )
+        return None, (), ()
     gains = [float(e.gain) for e in formation.edges]  # type: ignore[arg-type]
     stab = stability(formation, shape.positions, gains)
     if not stab.certified:
@@ -259,6 +282,15 @@ def _stability(
         for k, p in enumerate(shape.realizations)
         if formation.n <= REALIZATION_STABILITY_AGENTS
     )
+    if formation.n > REALIZATION_STABILITY_AGENTS and shape.count > 1:
+        findings.append(
+            Finding(
+                "stability-realizations-unchecked",
+                "info",
+                f"the stability of the other realizations ({shape.count - 1} enumerated) was not "
+                f"analysed (more than {REALIZATION_STABILITY_AGENTS} agents); only the target's",
+            )
+        )
     unstable = [k for k, s in enumerate(per_real) if not s.stable]
     if unstable and shape.count > 1:
         findings.append(

@@ -55,6 +55,8 @@ ANALYSIS_RULES: dict[str, str] = {
     "stability-final": "the final formation is not certified stable at the spec's gains",
     "stability-step": "a merge step is not certified stable at the spec's gains",
     "stability-realizations": "some realizations of the constraints are unstable at these gains",
+    "stability-realizations-unchecked": "the other realizations' stability was not analysed (large)",
+    "stability-unchecked": "the spec's gains were not certified: a component is too large",
     "gains-degenerate": "a merge step's shape is degenerate, so its gain cannot be designed",
     "gains-none": "no gain in the search range stabilizes a merge step",
     "gains-unstable": "the spec's gains do not stabilize a merge step",

@@ -279,3 +279,33 @@ def test_check_says_when_the_shape_rank_is_not_computed(monkeypatch):
     (w,) = [x for x in d["findings"] if x["rule"] == "rigidity-shape-unchecked"]
     assert w["severity"] == "warning"
     assert "above the dense limit of 0 and the formation has no construction order" in w["message"]
+
+
+def test_check_does_not_certify_gains_on_a_huge_component():
+    # 700 agents, every one after the core joining by interconnection: the sink has 700
+    # agents (1,400 coordinates > STABILITY_BLOCK_LIMIT); check says so instead of
+    # spending hours, and does not claim the gains are certified
+    from hetform.check import STABILITY_BLOCK_LIMIT, check_formation
+    from hetform.generate import grow
+
+    f = grow(700, seed=1, interconnection_share=1.0, gains=1.0, certify=False)
+    rep = check_formation(f)
+    rules = {x.rule: x for x in rep.findings}
+    assert "stability-unchecked" in rules and rules["stability-unchecked"].severity == "warning"
+    assert "1400 coordinates" in rules["stability-unchecked"].message
+    assert 1400 > STABILITY_BLOCK_LIMIT
+    assert rep.stability is None and rep.step_stability == ()
+    assert "stability-final" not in rules
+
+
+def test_check_says_when_other_realizations_are_not_analysed():
+    from hetform.check import REALIZATION_STABILITY_AGENTS, check_formation
+    from hetform.generate import grow
+
+    n = REALIZATION_STABILITY_AGENTS + 20
+    f = grow(n, seed=2, interconnection_share=0.05, gains=1.0)
+    rep = check_formation(f)
+    rules = {x.rule: x for x in rep.findings}
+    assert rep.shape is not None and rep.shape.count > 1
+    assert rules["stability-realizations-unchecked"].severity == "info"
+    assert rep.realization_stability == ()
