@@ -13,9 +13,10 @@ and every agent that joined by interconnection) grows by one agent per C2 step
 except with ``"any"``.
 Positions are drawn so that each new agent's two constraint directions are far
 from parallel (no degenerate shape).  With ``certify`` (the default) every
-interconnection step is checked at the formation's gains (the new agent's
-block of the linearization only, :class:`hetform.synthesis._System`): not
-every interconnection admits a stabilizing gain, so a failing placement is
+interconnection step is certified at the formation's gains (spectral abscissa
+below the stability threshold and a re-checked certificate of the component the
+step changes, the test ``hetform gains`` applies; :class:`hetform.synthesis._System`):
+not every interconnection admits a stabilizing gain, so a failing placement is
 redrawn, and after :data:`TRIES` failures the agent joins unilaterally, which
 is always stable.  Deterministic per seed.
 
