@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hetform.dynamics import Stability, stability
+from hetform.dynamics import Stability, largest_component, stability
 from hetform.model import DISTANCE, Finding, Formation
 from hetform.pebble import GenericRigidity, generic_rigidity
 from hetform.rigidity import (
@@ -243,12 +243,7 @@ def _stability(
         return None, (), ()
     if shape.positions is None or not gen.rigid:
         return None, (), ()
-    import networkx as nx
-
-    digraph = nx.DiGraph()
-    digraph.add_nodes_from(range(formation.n))
-    digraph.add_edges_from((e.tail, e.head) for e in formation.edges)
-    biggest = max((len(c) for c in nx.strongly_connected_components(digraph)), default=0)
+    biggest = largest_component(formation)
     if 2 * biggest > STABILITY_BLOCK_LIMIT:
         findings.append(
             Finding(

@@ -37,7 +37,6 @@ b_i^3) for blocks of b_i coordinates, with one re-checked certificate per block.
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -723,10 +722,7 @@ def _norm2_bound(A: np.ndarray) -> float:
     ``min(|A|_F, sqrt(|A|_1 |A|_inf))`` (O(k^2); it only makes the re-check stricter)."""
     if A.shape[0] <= NORM2_EXACT_LIMIT:
         return float(np.linalg.norm(A, 2))
-    return min(
-        float(np.linalg.norm(A)),
-        math.sqrt(float(np.abs(A).sum(axis=0).max()) * float(np.abs(A).sum(axis=1).max())),
-    )
+    return min(float(np.linalg.norm(A)), stability_threshold(A, 1.0))
 
 
 def check_certificate(
@@ -1292,6 +1288,11 @@ def _components(formation: Formation) -> tuple[list[list[int]], list[set[int]]]:
         members[lab[a]].append(a)
     pos = {c: j for j, c in enumerate(order)}
     return [members[c] for c in order], [{pos[d] for d in succ[c]} for c in order]
+
+
+def largest_component(formation: Formation) -> int:
+    """Agents in the largest strongly connected component of the sensing digraph (O(n + m))."""
+    return max((len(b) for b in _components(formation)[0]), default=0)
 
 
 def _generators(p: np.ndarray, center: np.ndarray, formation_class: str) -> np.ndarray:

@@ -766,13 +766,7 @@ def simulate(
     -------
     SimulationResult
     """
-    if shape is None:
-        shape = realize(formation)
-    if target is None:
-        target = shape.positions
-    if target is None:
-        raise ValueError("the constraints have no realization: there is no target shape")
-    target = np.asarray(target, dtype=float)
+    shape, target = _shape_and_target(formation, shape, target)
     X0 = np.asarray(initial, dtype=float)
     if X0.ndim == 2:
         X0 = X0[None]
@@ -850,6 +844,19 @@ def largest_certain(sigmas: Sequence[float], results: Sequence[SimulationResult]
     return best
 
 
+def _shape_and_target(
+    formation: Formation, shape: ShapeResult | None, target: np.ndarray | None
+) -> tuple[ShapeResult, np.ndarray]:
+    """The given shape and target, else the realization :func:`hetform.shape.realize` selects."""
+    if shape is None:
+        shape = realize(formation)
+    if target is None:
+        target = shape.positions
+    if target is None:
+        raise ValueError("the constraints have no realization: there is no target shape")
+    return shape, np.asarray(target, dtype=float)
+
+
 def sweep(
     formation: Formation,
     sigmas: Sequence[float],
@@ -867,12 +874,7 @@ def sweep(
     ``largest_certain`` sigma is the largest one up to which all runs converged to
     the desired shape.
     """
-    if shape is None:
-        shape = realize(formation)
-    if target is None:
-        target = shape.positions
-    if target is None:
-        raise ValueError("the constraints have no realization: there is no target shape")
+    shape, target = _shape_and_target(formation, shape, target)
     results = []
     k = len(sigmas)
     for i, s in enumerate(sigmas):

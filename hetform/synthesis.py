@@ -1119,8 +1119,7 @@ def _nyquist_crossings(
     apply (rank above 2, ill-conditioned eigenvectors); the caller then uses the
     full grid.
     """
-    Y = A1 @ np.random.default_rng(0).normal(size=(A1.shape[0], 4))
-    if not np.any(Y):
+    if not np.any(A1):
         return []
     pe = _PencilEig.make(A0, A1, math.sqrt(lo * hi))
     if pe is None:
