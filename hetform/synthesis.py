@@ -45,8 +45,9 @@ components above :data:`MARGIN_BLOCK_LIMIT` coordinates.
 
 from __future__ import annotations
 
+import heapq
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import networkx as nx
@@ -317,6 +318,123 @@ class _Block:
     sink: bool
 
 
+class _Gains(Mapping[int, float]):
+    """Read-only ``edge -> gain`` over ``edges`` without ``exclude`` (a view of ``gains``: O(1)
+    to make, where a dict of every active edge would cost O(m) per step)."""
+
+    def __init__(
+        self,
+        gains: Sequence[float | None] | np.ndarray,
+        edges: set[int] | range,
+        exclude: Mapping[int, float] | frozenset[int] = frozenset(),
+    ) -> None:
+        self._g, self._edges, self._ex = gains, edges, exclude
+
+    def __getitem__(self, k: int) -> float:
+        g = self._g[k] if (k in self._edges and k not in self._ex) else None
+        if g is None:
+            raise KeyError(k)
+        return float(g)
+
+    def __iter__(self) -> Iterator[int]:
+        return (k for k in self._edges if k not in self._ex and self._g[k] is not None)
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+
+class _BlockCache(dict):  # type: ignore[type-arg]
+    """``agent set -> (spectral abscissa, certified)`` of gain-independent blocks, counting writes.
+
+    A plain dict works everywhere; with this one :class:`_System` can keep the
+    untouched components' maximum abscissa incrementally (:class:`_Aggregate`),
+    and the write counter tells it when someone else changed the cache (it then
+    rebuilds the aggregate).
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.writes = 0
+
+    def __setitem__(self, key: frozenset[int], value: tuple[float, bool]) -> None:
+        self.writes += 1
+        super().__setitem__(key, value)
+
+
+class _Aggregate:
+    """The largest cached abscissa and the uncertified blocks over a structure's components.
+
+    A max-heap of ``(-alpha, component id, agent set, value)`` with lazy deletion: an
+    entry counts only while its component still has that agent set and the cache
+    still holds that value.  ``pending`` are the components created or merged since
+    their value was last pushed.  So a :class:`_System` over a formation of ``N``
+    agents costs O(changed components x log N), not O(N).
+    """
+
+    __slots__ = ("heap", "bad", "pending", "writes", "seq")
+
+    def __init__(self) -> None:
+        self.heap: list[tuple[float, int, int, frozenset[int], tuple[float, bool]]] = []
+        self.bad: dict[int, frozenset[int]] = {}
+        self.pending: set[int] = set()
+        self.writes = -1  # the cache's write count this aggregate has seen
+        self.seq = 0
+
+    def copy(self) -> _Aggregate:
+        out = _Aggregate()
+        out.heap, out.bad, out.pending = list(self.heap), dict(self.bad), set(self.pending)
+        out.writes, out.seq = self.writes, self.seq
+        return out
+
+    def push(self, cid: int, key: frozenset[int], value: tuple[float, bool]) -> None:
+        self.seq += 1
+        heapq.heappush(self.heap, (-value[0], self.seq, cid, key, value))
+        if not value[1]:
+            self.bad[cid] = key
+        else:
+            self.bad.pop(cid, None)
+
+    def rebuild(self, st: _Structure, cache: _BlockCache) -> None:
+        self.heap, self.bad, self.pending, self.seq = [], {}, set(), 0
+        for cid, key in st.key.items():
+            hit = cache.get(key)
+            if hit is None:
+                self.pending.add(cid)
+            else:
+                self.push(cid, key, hit)
+        self.writes = cache.writes
+
+    def untouched(
+        self, st: _Structure, cache: _BlockCache, touched: set[int]
+    ) -> tuple[float, bool]:
+        """``(max alpha, all certified)`` over the cached components not in ``touched``."""
+
+        def valid(cid: int, key: frozenset[int], value: tuple[float, bool]) -> bool:
+            return st.key.get(cid) is key and cache.get(key) == value
+
+        ok = True
+        for cid, key in list(self.bad.items()):
+            value = cache.get(key)
+            if st.key.get(cid) is not key or value is None or value[1]:
+                del self.bad[cid]
+            elif cid not in touched:
+                ok = False
+        held = []
+        a = -math.inf
+        while self.heap:
+            top = self.heap[0]
+            if not valid(top[2], top[3], top[4]):
+                heapq.heappop(self.heap)
+            elif top[2] in touched:
+                held.append(heapq.heappop(self.heap))
+            else:
+                a = -top[0]
+                break
+        for h in held:
+            heapq.heappush(self.heap, h)
+        return a, ok
+
+
 class _Structure:
     """Strongly connected components of the sensing digraph of a growing set of agents.
 
@@ -352,6 +470,24 @@ class _Structure:
         self._next = 0
         #: sink complement bases (see :meth:`_System._add_block`)
         self.qcache: dict[tuple[frozenset[int], str], np.ndarray] = {}
+        #: per block cache (by id): the cache and its :class:`_Aggregate` over these components
+        self.aggs: dict[int, tuple[_BlockCache, _Aggregate]] = {}
+
+    def aggregate(self, cache: _BlockCache) -> _Aggregate:
+        """The :class:`_Aggregate` of ``cache`` over the current components (rebuilt, O(N),
+        the first time and after writes to the cache that did not come through it)."""
+        hit = self.aggs.get(id(cache))
+        if hit is None or hit[0] is not cache:
+            hit = (cache, _Aggregate())
+            self.aggs[id(cache)] = hit
+        agg = hit[1]
+        if agg.writes != cache.writes:
+            agg.rebuild(self, cache)
+        return agg
+
+    def _changed(self, cid: int) -> None:
+        for _, agg in self.aggs.values():
+            agg.pending.add(cid)
 
     @property
     def agents(self) -> list[int]:
@@ -374,6 +510,7 @@ class _Structure:
         out.kinds = set(self.kinds)
         out._next = self._next
         out.qcache = dict(self.qcache)  # a trial may place an agent elsewhere: own entries
+        out.aggs = {i: (c, a.copy()) for i, (c, a) in self.aggs.items()}
         return out
 
     def register(self, k: int) -> None:
@@ -399,6 +536,7 @@ class _Structure:
             self.succ[c], self.pred[c] = set(), set()
             self.sinks.add(c)
             self.rows[a] = []
+            self._changed(c)
         new = sorted(
             {
                 k
@@ -462,6 +600,7 @@ class _Structure:
             self.succ[d].add(keep)
         self.members[keep].sort(key=self.order.__getitem__)
         self.key[keep] = frozenset(self.members[keep])
+        self._changed(keep)
         if self.succ[keep]:
             self.sinks.discard(keep)
         else:
@@ -486,7 +625,7 @@ class _System:
         formation: Formation,
         target: np.ndarray,
         agents: list[int],
-        fixed: dict[int, float],
+        fixed: Mapping[int, float],
         free: dict[int, float],
         unit_blocks: np.ndarray,
         cache: dict[frozenset[int], tuple[float, bool]] | None = None,
@@ -498,6 +637,7 @@ class _System:
         self.agents = agents
         self.pencil: _PencilEig | None = None  # set by :meth:`fast_level_set`
         self.used_crossings = False  # an interval set came from :func:`_eig_level_set`
+        self.used_scaling = False  # an interval set came from :meth:`scale_invariant`
         if structure is not None and self._init_fast(
             formation, target, fixed, free, unit_blocks, cache, dirty, certify, structure, eig_hint
         ):
@@ -572,7 +712,7 @@ class _System:
         self,
         formation: Formation,
         target: np.ndarray,
-        fixed: dict[int, float],
+        fixed: Mapping[int, float],
         free: dict[int, float],
         unit_blocks: np.ndarray,
         cache: dict[frozenset[int], tuple[float, bool]] | None,
@@ -604,13 +744,28 @@ class _System:
         changing = {formation.edges[k].tail for k in free}
         touched = {st.comp[a] for a in (set(dirty) | changing) if a in st.comp}
         todo = []
-        for cid, key in st.key.items():
-            if cid not in touched and cache is not None and key in cache:
-                a, ok = cache[key]
-                self.alpha_const = max(self.alpha_const, a)
-                self.const_ok &= ok
-            else:
-                todo.append(cid)
+        agg = st.aggregate(cache) if isinstance(cache, _BlockCache) else None
+        if agg is None:  # a plain cache: look every component up, O(N)
+            for cid, key in st.key.items():
+                if cid not in touched and cache is not None and key in cache:
+                    a, ok = cache[key]
+                    self.alpha_const = max(self.alpha_const, a)
+                    self.const_ok &= ok
+                else:
+                    todo.append(cid)
+        else:  # incremental: only the components created or merged since the last call
+            assert isinstance(cache, _BlockCache)
+            for cid in list(agg.pending):
+                pkey = st.key.get(cid)
+                if pkey is None:
+                    agg.pending.discard(cid)
+                elif cid not in touched and pkey in cache:
+                    agg.push(cid, pkey, cache[pkey])
+                    agg.pending.discard(cid)
+                elif cid not in touched:
+                    todo.append(cid)
+            self.alpha_const, self.const_ok = agg.untouched(st, cache, touched)
+            todo = sorted(set(todo) | touched)  # creation order, as in the scan above
         for cid in todo:
             c = st.members[cid]
             where = {a: i for i, a in enumerate(c)}
@@ -639,6 +794,15 @@ class _System:
                 st.qcache,
                 eig_hint,
             )
+            if agg is not None:
+                key = st.key[cid]
+                hit = cache.get(key) if cache is not None else None
+                if hit is not None and not (set(c) & changing):
+                    agg.push(cid, key, hit)
+                    agg.pending.discard(cid)
+        if agg is not None:
+            assert isinstance(cache, _BlockCache)
+            agg.writes = cache.writes
         return True
 
     def _add_block(
@@ -845,6 +1009,19 @@ class _System:
             self.used_crossings = True
         return out
 
+    def scale_invariant(self) -> bool | None:
+        """Whether ``A(k)`` is stable for every ``k > 0`` when every changed block is ``k A1``.
+
+        None when some changed block has a gain-independent part (``A0 != 0``).  With
+        ``A0 = 0`` (a unilateral step: the joining agent's own block) the eigenvalues are
+        ``k eig(A1)`` and the threshold :func:`_eps` is ``k _eps(A1)``, so the verdict at
+        ``k = 1`` holds for every ``k > 0`` -- exact, with no search (Proposition 3's
+        situation).  For the margin ``r = 0`` only: a required rate is not scale free.
+        """
+        if not self.blocks or any(np.any(b.A0) for b in self.blocks):
+            return None
+        return self.alpha_const < 0 and all(_alpha(b.A1) + _eps(b.A1) < 0 for b in self.blocks)
+
     def breakpoints(self, r: float, lo: float, hi: float) -> tuple[list[float], bool]:
         """Candidate gains where an eigenvalue may cross ``Re = -r``, and whether they are
         complete (every block covered by an exact method), so a coarse grid suffices."""
@@ -867,12 +1044,19 @@ def _level_set(
 ) -> tuple[Interval, ...]:
     """:func:`level_set` of a system's margin, with its exact crossing candidates.
 
-    One gain-dependent block of more than :data:`FAST_BLOCK` coordinates: from one
+    Changed blocks without a gain-independent part (``k A1``, a unilateral step) and
+    ``r = 0``: every gain or none (:meth:`_System.scale_invariant`), no search.  One
+    gain-dependent block of more than :data:`FAST_BLOCK` coordinates: from one
     eigendecomposition at ``k_ref`` (:meth:`_System.fast_level_set`) when that
     applies.  Otherwise, when every changing block has exact candidates (algebraic
     for small blocks, the Nyquist test for large ones) a coarse grid of
     :data:`COARSE_GRID` points is enough, else the full :data:`GRID_POINTS` grid.
     """
+    if r == 0.0:
+        every = sysm.scale_invariant()
+        if every is not None:
+            sysm.used_scaling = True
+            return (Interval(None, None),) if every else ()
     fast = sysm.fast_level_set(r, lo, hi, k_ref)
     if fast is not None:
         return fast
@@ -1296,7 +1480,7 @@ def _paper_condition(
     target: np.ndarray,
     step: MergeStep,
     agents: list[int],
-    fixed: dict[int, float],
+    fixed: Mapping[int, float],
     free: dict[int, float],
     unit_blocks: np.ndarray,
     lo: float,
@@ -1472,7 +1656,7 @@ def synthesize(
     given = [g for g in spec_gains if g is not None]
     ref = float(np.median(given)) if given else 1.0
     gains: list[float | None] = list(spec_gains)
-    cache: dict[frozenset[int], tuple[float, bool]] = {}
+    cache = _BlockCache()
     placed: list[int] = []
     steps: list[StepGains] = []
     step_intervals: dict[int, Interval] = {}
@@ -1495,11 +1679,7 @@ def synthesize(
             free = {k: float(gains[k]) / k0 for k in new}  # type: ignore[arg-type]
         else:
             free = {}
-        fixed = {
-            k: float(gains[k])  # type: ignore[arg-type]
-            for k in struct.active
-            if k not in free
-        }
+        fixed = _Gains(gains, struct.active, free)
         sysm = _System(formation, target, placed, fixed, free, unit, cache, dirty, structure=stx)
         label = f"step {si} ({_names(formation, st.agents)}, {st.case})"
         notes: list[str] = []
@@ -1627,7 +1807,7 @@ def synthesize(
                 )
         a_chosen = certified = None
         if gk is not None:
-            fixed_now = {k: float(gains[k]) for k in struct.active}  # type: ignore[arg-type]
+            fixed_now = _Gains(gains, struct.active)
             done = _System(
                 formation,
                 target,
@@ -1679,7 +1859,9 @@ def synthesize(
                 spectral_abscissa=a_chosen,
                 certified=bool(certified),
                 block_size=sysm.size,
-                method="crossings" if sysm.used_crossings else "level-set",
+                method="crossings"
+                if sysm.used_crossings
+                else ("scale-invariant" if sysm.used_scaling else "level-set"),
                 min_rate_gain=kmr,
                 best_rate=best_rate,
                 best_rate_gain=best_k,
@@ -1814,6 +1996,9 @@ def _stable_below(sysm: _System, lo: float) -> bool:
     only, where it is smallest (the joining agent's eigenvalues leave zero in
     proportion to ``k``).
     """
+    every = sysm.scale_invariant()
+    if every is not None:
+        return every
     if not sysm.stable_as_k_to_zero():
         return False
     f = sysm.margin_fn(0.0)
@@ -1925,7 +2110,7 @@ def _final_system(
     that do not contain a free edge's tail; ``structure`` (every agent placed)
     avoids rebuilding the components for each call.
     """
-    fixed = {k: float(gains[k]) for k in range(formation.m) if k not in free}
+    fixed = _Gains(gains, range(formation.m), free)
     dirty = frozenset(formation.edges[k].tail for k in free)
     return _System(
         formation,
@@ -1982,7 +2167,7 @@ def _margins(
         groups = keep
     out: list[Margin] = []
     eig_cache: dict = {}  # type: ignore[type-arg]  # one eigendecomposition per block
-    block_cache: dict[frozenset[int], tuple[float, bool]] = {}
+    block_cache = _BlockCache()
     for grp in groups:
         k0 = float(gains[grp[0]])
         free = {k: float(gains[k]) / k0 for k in grp}
@@ -2202,7 +2387,7 @@ def certify_steps(
     has a single sink component.
     """
     unit = edge_blocks(formation, target, np.ones(formation.m))
-    cache: dict[frozenset[int], tuple[float, bool]] = {}
+    cache = _BlockCache()
     placed: list[int] = []
     out = []
     struct = _Structure(formation)
@@ -2211,7 +2396,7 @@ def certify_steps(
         active = struct.add(st.agents)
         dirty = frozenset(st.agents) | {formation.edges[k].tail for k in st.edges}
         dirty = dirty | {formation.edges[k].tail for k in active}
-        fixed = {k: float(gains[k]) for k in struct.active}
+        fixed = _Gains(gains, struct.active)
         sysm = _System(
             formation, target, placed, fixed, {}, unit, cache, dirty, True, structure=struct
         )

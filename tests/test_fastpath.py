@@ -201,7 +201,7 @@ def test_synthesis_fast_path_matches_dense(monkeypatch):
     assert all(s.method != "crossings" for s in fast.steps if s.block_size <= syn.FAST_BLOCK)
     _without_fast_path(monkeypatch)
     dense = syn.synthesize(f, p, mo, margins=False)
-    assert all(s.method in ("level-set", "none") for s in dense.steps)
+    assert all(s.method in ("level-set", "scale-invariant", "none") for s in dense.steps)
     for a, b in zip(fast.steps, dense.steps, strict=True):
         assert a.min_gain_status == b.min_gain_status, a.index
         assert a.certified == b.certified, a.index
@@ -301,7 +301,8 @@ def test_gains_json_reports_block_size_and_method(tmp_path):
     r = CliRunner().invoke(app, ["gains", str(spec), "--format", "json"])
     assert r.exit_code in (0, 1), r.output
     steps = json.loads(r.stdout)["files"][0]["steps"]
-    assert steps[0]["interval_method"] in ("level-set", "none")
+    # the core step: both edges new, no gain-independent part (every gain or none)
+    assert steps[0]["interval_method"] == "scale-invariant"
     sizes = [s["block_size"] for s in steps]
     assert all(isinstance(b, int) and b >= 0 for b in sizes)
     big = [s for s in steps if s["block_size"] > syn.FAST_BLOCK]
