@@ -225,7 +225,8 @@ def _gains_at(
     for i, e in enumerate(formation.edges):
         if e.kind != DISTANCE:
             out[i] = gains[i] * float(
-                np.linalg.norm(target[e.head] - target[e.tail]) / np.linalg.norm(q[e.head] - q[e.tail])
+                np.linalg.norm(target[e.head] - target[e.tail])
+                / np.linalg.norm(q[e.head] - q[e.tail])
             )
     return out
 

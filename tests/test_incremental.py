@@ -75,7 +75,9 @@ def test_aggregate_sees_writes_that_bypass_it():
     unit = edge_blocks(f, p, np.ones(f.m))
     fixed = {k: 1.0 for k in struct.active}
     everyone = list(range(f.n))
-    before = syn._System(f, p, everyone, fixed, {}, unit, cache, frozenset(), True, structure=struct)
+    before = syn._System(
+        f, p, everyone, fixed, {}, unit, cache, frozenset(), True, structure=struct
+    )
     # someone else (the generic path, a caller) overwrites one component's value
     key = next(iter(struct.key.values()))
     cache[key] = (before.alpha_const + 5.0, False)
