@@ -9,10 +9,10 @@ so its peak resident memory (``ru_maxrss``) is its own; ``setup MiB`` is the pea
 building the input (generation is not timed), ``peak MiB`` the peak at the end.  Inputs
 are :func:`hetform.generate.grow` formations, seed 1, 30 % interconnection steps (for
 ``simulate`` with every interconnection step certified stable, for ``check`` without,
-which only ``gains`` needs), so every row measures the same input.  ``gains`` rows use
-``--gains-share`` interconnection steps (default :data:`GAINS_SHARE`, 10 %: a
-unilateral-dominated formation whose sink component holds about 10 % of the agents;
-every interconnection step re-analyses that component, see the README).
+which only ``gains`` needs), so every row measures the same input.  ``gains`` rows are
+:data:`GAINS_CASES` (agents, interconnection share): every interconnection step
+re-analyses the sink component, which holds about that share of the agents, so the
+share decides the cost (see the README); ``--gains-share`` sets one share for every row.
 
 Rows and their baselines (measured in the same run):
 
@@ -56,8 +56,14 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
-#: Share of interconnection steps of the ``gains`` rows' formations (``--gains-share``).
+#: Share of interconnection steps of the ``gains`` rows' formations when ``--sizes`` is given
+#: (``--gains-share`` overrides it, and every row of :data:`GAINS_CASES`).
 GAINS_SHARE = 0.1
+#: ``(agents, interconnection share)`` of the default ``gains`` rows: 10 % at 100 and 1,000
+#: agents (sinks of about 10 and 100 agents), 1 % at 10,000 (a sink of about 100 agents
+#: again: unilateral-dominated, so the time should grow linearly from the 1,000 row), and
+#: 30 % at 1,000 (a sink of 300 agents: the case the 30 s target is not reached for).
+GAINS_CASES = ((100, 0.1), (1000, 0.1), (10_000, 0.01), (1000, 0.3))
 #: Runs of the 1,000-run ensemble that the one-run-at-a-time baseline integrates.
 SIM_NAIVE_RUNS = 20
 #: Ensemble size and formation size of the ``simulate`` row.
@@ -215,12 +221,16 @@ def naive_dense_bytes(n: int) -> float:
     return 3 * 8.0 * (2 * n - 2) * (2 * n)
 
 
-def measure(kind: str, n: int, args: argparse.Namespace) -> dict[str, Any]:
+def measure(
+    kind: str, n: int, args: argparse.Namespace, share: float | None = None
+) -> dict[str, Any]:
     row: dict[str, Any] = {"kind": kind, "agents": n}
     if kind == "naive-check" and naive_dense_bytes(n) > args.mem_budget * 2**30:
         return {**row, "skipped": "budget"}
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", kind, str(n)]
-    cmd += ["--naive-budget", str(args.naive_budget), "--gains-share", str(args.gains_share)]
+    if share is None:
+        share = GAINS_SHARE if args.gains_share is None else args.gains_share
+    cmd += ["--naive-budget", str(args.naive_budget), "--gains-share", str(share)]
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
     except subprocess.TimeoutExpired:
@@ -231,30 +241,39 @@ def measure(kind: str, n: int, args: argparse.Namespace) -> dict[str, Any]:
     return {**row, **json.loads(out.stdout.strip().splitlines()[-1])}
 
 
-def plan(args: argparse.Namespace) -> list[tuple[str, list[tuple[str, int]]]]:
-    """``(command, [(kind, n), ...])`` pairs: each command's hetform kind and its baselines."""
+def plan(args: argparse.Namespace) -> list[tuple[str, list[tuple[str, int]], float | None]]:
+    """``(command, [(kind, n), ...], share)``: each command's hetform kind and its baselines
+    (``share``: the interconnection share of a ``gains`` row, else None)."""
     q = args.quick
 
     def sizes(default: list[int], quick: list[int]) -> list[int]:
         return args.sizes if args.sizes else (quick if q else default)
 
-    groups: list[tuple[str, list[tuple[str, int]]]] = []
+    groups: list[tuple[str, list[tuple[str, int]], float | None]] = []
     if args.only in (None, "check"):
         for n in sizes([100, 1000, 10_000, 100_000], [100, 1000]):
-            groups.append(("check", [("check", n), ("naive-check", n)]))
+            groups.append(("check", [("check", n), ("naive-check", n)], None))
     if args.only in (None, "gains"):
-        # 10,000 is not in the default list: generating it (certifying every interconnection
-        # step on a sink of about 1,000 agents) alone is estimated at half an hour or more
-        for n in sizes([100, 1000], [100]):
-            groups.append(("gains", [("gains", n), ("naive-gains", n)]))
+        if args.sizes:
+            one = GAINS_SHARE if args.gains_share is None else args.gains_share
+            cases = [(n, one) for n in args.sizes]
+        else:
+            cases = [(100, 0.1)] if q else list(GAINS_CASES)
+            if args.gains_share is not None:
+                cases = [(n, args.gains_share) for n, _ in cases]
+        for n, share in cases:
+            groups.append(("gains", [("gains", n), ("naive-gains", n)], share))
     if args.only in (None, "simulate"):
-        groups.append(("simulate", [("simulate", SIM_AGENTS), ("naive-simulate", SIM_AGENTS)]))
+        groups.append(
+            ("simulate", [("simulate", SIM_AGENTS), ("naive-simulate", SIM_AGENTS)], None)
+        )
     if args.only in (None, "rigidity"):
         for n in sizes([100, 1000, 2000, 10_000], [100, 1000]):
             groups.append(
                 (
                     "rigidity",
                     [("rigidity-global", n), ("rigidity-pyrigi", n), ("rigidity-merge", n)],
+                    None,
                 )
             )
     return groups
@@ -286,8 +305,9 @@ def main() -> None:
     ap.add_argument(
         "--gains-share",
         type=float,
-        default=GAINS_SHARE,
-        help="interconnection share of the gains rows' formations",
+        default=None,
+        help="interconnection share of every gains row (default: GAINS_CASES, or "
+        f"{GAINS_SHARE:g} with --sizes)",
     )
     ap.add_argument("--worker", nargs=2, metavar=("KIND", "N"), help=argparse.SUPPRESS)
     ap.add_argument("--out", type=Path, default=HERE / "results.json")
@@ -295,7 +315,12 @@ def main() -> None:
     if args.worker:
         print(
             json.dumps(
-                worker(args.worker[0], int(args.worker[1]), args.naive_budget, args.gains_share)
+                worker(
+                    args.worker[0],
+                    int(args.worker[1]),
+                    args.naive_budget,
+                    args.gains_share if args.gains_share is not None else GAINS_SHARE,
+                )
             )
         )
         return
@@ -306,8 +331,9 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     groups = []
-    for command, cases in plan(args):
-        rows = [measure(kind, n, args) for kind, n in cases]
+    for command, cases, share in plan(args):
+        rows = [measure(kind, n, args, share) for kind, n in cases]
+        label = command if share is None else f"gains {100 * share:g}%"
         mine, baselines = rows[0], rows[1:]
         if command == "rigidity":  # hetform global game vs PyRigi, then the certificate
             mine, baselines = rows[0], [rows[1]]
@@ -319,11 +345,11 @@ def main() -> None:
                 else "       -"
             )
             print(
-                f"{command:9} {int(mine['agents']):7d} {_cell(mine)} {b['kind']:15} {_cell(b)} {ratio}"
+                f"{label:9} {int(mine['agents']):7d} {_cell(mine)} {b['kind']:15} {_cell(b)} {ratio}"
             )
         if command == "rigidity":
             print(f"{'':9} {'':7} {_cell(cert)} {'(merge cert.)':15}")
-        groups.append({"command": command, "rows": rows})
+        groups.append({"command": command, "interconnection_share": share, "rows": rows})
     print("* extrapolated (see the module docstring)")
     args.out.write_text(
         json.dumps(

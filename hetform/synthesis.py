@@ -472,6 +472,10 @@ class _Structure:
         self.qcache: dict[tuple[frozenset[int], str], np.ndarray] = {}
         #: per block cache (by id): the cache and its :class:`_Aggregate` over these components
         self.aggs: dict[int, tuple[_BlockCache, _Aggregate]] = {}
+        #: the last component whose eigenvectors were too ill-conditioned for the fast path
+        #: (condition above FAST_COND_LIMIT); components containing it skip the
+        #: eigendecomposition (they grew from it: see :meth:`_System.skip_eig`)
+        self.ill: frozenset[int] | None = None
 
     def aggregate(self, cache: _BlockCache) -> _Aggregate:
         """The :class:`_Aggregate` of ``cache`` over the current components (rebuilt, O(N),
@@ -511,6 +515,7 @@ class _Structure:
         out._next = self._next
         out.qcache = dict(self.qcache)  # a trial may place an agent elsewhere: own entries
         out.aggs = {i: (c, a.copy()) for i, (c, a) in self.aggs.items()}
+        out.ill = self.ill
         return out
 
     def register(self, k: int) -> None:
@@ -638,6 +643,7 @@ class _System:
         self.pencil: _PencilEig | None = None  # set by :meth:`fast_level_set`
         self.used_crossings = False  # an interval set came from :func:`_eig_level_set`
         self.used_scaling = False  # an interval set came from :meth:`scale_invariant`
+        self._st: _Structure | None = None  # blocks indexed by agent (the structure's path)
         if structure is not None and self._init_fast(
             formation, target, fixed, free, unit_blocks, cache, dirty, certify, structure, eig_hint
         ):
@@ -729,6 +735,7 @@ class _System:
         cls = classify_edges(st.kinds)
         if len(st.sinks) != 1:
             return False
+        self._st = st
         main = next(iter(st.sinks))
         if (
             cls in (DISTANCE_ONLY, BEARING_ONLY)
@@ -880,7 +887,12 @@ class _System:
                 float(np.abs(A0).max()), 1e-300
             ):
                 lam, V = eig_hint.lam, eig_hint.V
-        if lam is None and certify and A0.shape[0] > FAST_BLOCK:
+        if (
+            lam is None
+            and certify
+            and A0.shape[0] > FAST_BLOCK
+            and not (isinstance(key, frozenset) and self.skip_eig(key))
+        ):
             lam, V = np.linalg.eig(A0)
         a = _alpha(A0) if lam is None else float(np.max(lam.real))
         ok = a < -_eps(A0) if A0.size else True
@@ -1000,8 +1012,14 @@ class _System:
         k = math.sqrt(lo * hi) if k_ref is None else min(max(k_ref, lo), hi)
         if not (lo < k < hi):
             k = math.sqrt(lo * hi)
+        key = frozenset(b.agents)
         if self.pencil is None or self.pencil.k != k:
-            self.pencil = _PencilEig.make(b.A0, b.A1, k, FAST_COND_LIMIT)
+            if self.skip_eig(key):
+                return None
+            ill: list[bool] = []
+            self.pencil = _PencilEig.make(b.A0, b.A1, k, FAST_COND_LIMIT, ill)
+            if ill:
+                self.mark_ill(key)
         if self.pencil is None:
             return None
         out = _eig_level_set(self.pencil, self.alpha_const, r, lo, hi)
@@ -1030,6 +1048,8 @@ class _System:
         for b in self.blocks:
             if b.A0.shape[0] <= KRON_LIMIT:
                 pts.extend(_algebraic_crossings(b.A0, b.A1, r, lo, hi))
+            elif self.skip_eig(frozenset(b.agents)):
+                complete = False
             else:
                 more = _nyquist_crossings(b.A0, b.A1, r, lo, hi)
                 if more is None:
@@ -1037,6 +1057,24 @@ class _System:
                 else:
                     pts.extend(more)
         return pts, complete
+
+    def skip_eig(self, key: frozenset[int]) -> bool:
+        """Whether the block of agents ``key`` contains the structure's last block whose
+        eigenvectors' condition number exceeded :data:`FAST_COND_LIMIT` (:attr:`_Structure.ill`).
+
+        A grown sink only gains agents, and its eigenvector condition number grew with it
+        (docs/theory.md 15.7), so the eigendecomposition-based paths are not tried again
+        on it: the fast path (same limit), the Nyquist candidates (a stricter limit, 1e10)
+        and the eigenvector certificate (``cond P = cond(V)^2``: its re-check fails far
+        below that).  The same answers then come from the level set and the Lyapunov
+        certificate: this only decides which exact method runs, never a verdict.
+        """
+        st = self._st
+        return st is not None and st.ill is not None and st.ill <= key
+
+    def mark_ill(self, key: frozenset[int]) -> None:
+        if self._st is not None:
+            self._st.ill = key
 
 
 def _level_set(
@@ -1105,8 +1143,14 @@ class _PencilEig:
 
     @staticmethod
     def make(
-        A0: np.ndarray, A1: np.ndarray, k_r: float, cond_limit: float = 1e10
+        A0: np.ndarray,
+        A1: np.ndarray,
+        k_r: float,
+        cond_limit: float = 1e10,
+        ill: list[bool] | None = None,
     ) -> _PencilEig | None:
+        """The decomposition at ``k_r``, or None; ``ill`` gets True appended when the
+        reason is the eigenvectors' condition number (above ``cond_limit``)."""
         n = A0.shape[0]
         rng = np.random.default_rng(0)
         Y = A1 @ rng.normal(size=(n, 4))
@@ -1121,6 +1165,8 @@ class _PencilEig:
         lam, V = np.linalg.eig(A0 + k_r * A1)
         lu = _lu_if_conditioned(V, cond_limit)
         if lu is None:
+            if ill is not None:
+                ill.append(True)
             return None
         L = W @ V  # q x N
         R = scipy.linalg.lu_solve(lu, U.astype(complex))  # N x q

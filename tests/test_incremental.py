@@ -120,3 +120,36 @@ def test_scale_invariant_equals_dense_level_set(monkeypatch):
         assert a.min_gain_status == b.min_gain_status, a.index
         assert a.stabilizing_intervals == b.stabilizing_intervals, a.index
         assert a.gain == b.gain and a.certified == b.certified, a.index
+
+
+def test_skipping_ill_conditioned_eigendecompositions_changes_no_answer(monkeypatch):
+    # small thresholds so that the sink's eigenvectors count as too ill-conditioned early
+    monkeypatch.setattr(syn, "FAST_BLOCK", 16)
+    monkeypatch.setattr(syn, "FAST_COND_LIMIT", 1e3)
+    f = grow(60, seed=5, interconnection_share=0.8)
+    p, mo = f.sketch(), merge_order(f)
+    skipped = []
+    orig = syn._System.skip_eig
+
+    def spy(self, key):
+        out = orig(self, key)
+        skipped.append(out)
+        return out
+
+    monkeypatch.setattr(syn._System, "skip_eig", spy)
+    fast = syn.synthesize(f, p, mo, margins=False)
+    assert sum(skipped) >= 5
+    monkeypatch.setattr(syn._System, "skip_eig", lambda self, key: False)
+    full = syn.synthesize(f, p, mo, margins=False)
+    for a, b in zip(fast.steps, full.steps, strict=True):
+        assert a.min_gain_status == b.min_gain_status, a.index
+        # interval ends (and gains chosen from them) to the root-finding's precision: the
+        # unskipped run may also get the Nyquist candidates, so a different grid
+        assert a.certified == b.certified, a.index
+        assert a.gain == pytest.approx(b.gain, rel=1e-9), a.index
+        assert len(a.stabilizing_intervals) == len(b.stabilizing_intervals), a.index
+        for x, y in zip(a.stabilizing_intervals, b.stabilizing_intervals, strict=True):
+            for u, v in ((x.low, y.low), (x.high, y.high)):
+                assert (u is None) == (v is None)
+                if u is not None:
+                    assert u == pytest.approx(v, rel=1e-7)
