@@ -204,7 +204,7 @@ class _StepChecker:
     """
 
     def __init__(self, n: int, sensing: Sequence[str], gain: float) -> None:
-        from hetform.synthesis import _Structure
+        from hetform.synthesis import _BlockCache, _Structure
 
         self.sensing = sensing
         self.gain = gain
@@ -212,7 +212,7 @@ class _StepChecker:
         self.struct = _Structure(self.form)  # type: ignore[arg-type]
         self.unit: list[np.ndarray] = []
         self.fixed: dict[int, float] = {}
-        self.cache: dict[frozenset[int], tuple[float, bool]] = {}
+        self.cache = _BlockCache()  # the committed steps' blocks
         self._accepted: tuple | None = None  # type: ignore[type-arg]  # the last passing trial
 
     def _push(self, pos: np.ndarray, a: int, b: int, st) -> int:  # type: ignore[no-untyped-def]
@@ -231,15 +231,19 @@ class _StepChecker:
             self.form.edges.pop()
             self.unit.pop()
 
-    def _evaluate(self, pos: np.ndarray, new_edges: list[tuple[int, int]], new: list[int], st):  # type: ignore[no-untyped-def]
+    def _evaluate(  # type: ignore[no-untyped-def]
+        self, pos: np.ndarray, new_edges: list[tuple[int, int]], new: list[int], st, trial: bool
+    ):
+        """The step's system; a ``trial`` works on copies of the gains and the cache (it may be
+        dropped), a committed step updates them in place (O(1), not O(N), per step)."""
         from hetform.synthesis import _System
 
         ks = [self._push(pos, a, b, st) for a, b in new_edges]
         st.add(new)
-        fixed = dict(self.fixed)
+        fixed = dict(self.fixed) if trial else self.fixed
         fixed.update({k: self.gain for k in ks})
         dirty = frozenset(new) | {a for a, _ in new_edges}
-        cache = dict(self.cache)
+        cache = self.cache.copy() if trial else self.cache
         form: Formation = self.form  # type: ignore[assignment]  # duck-typed: n, edges
         unit: np.ndarray = self.unit  # type: ignore[assignment]  # indexed by edge only
         sysm = _System(form, pos, [], fixed, {}, unit, cache, dirty, certify=True, structure=st)
@@ -247,7 +251,7 @@ class _StepChecker:
 
     def stable_with(self, pos: np.ndarray, new_edges: list[tuple[int, int]], v: int) -> bool:
         st = self.struct.copy()
-        sysm, ks, fixed, cache = self._evaluate(pos, new_edges, [v], st)
+        sysm, ks, fixed, cache = self._evaluate(pos, new_edges, [v], st, trial=True)
         # the same test as a step's verdict: spectral abscissa below -eps (dynamics' threshold)
         ok = bool(sysm.const_ok and sysm.alpha_const < 0 and sysm.n_sinks == 1)
         self._pop(len(ks))
@@ -269,7 +273,7 @@ class _StepChecker:
                 self._push(pos, a, b, _NoRegister())
         else:
             st = self.struct
-            _, _, fixed, cache = self._evaluate(pos, new_edges, new, st)
+            _, _, fixed, cache = self._evaluate(pos, new_edges, new, st, trial=False)
         self.struct, self.fixed, self.cache = st, fixed, cache
 
 

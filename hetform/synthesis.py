@@ -360,6 +360,11 @@ class _BlockCache(dict):  # type: ignore[type-arg]
         self.writes += 1
         super().__setitem__(key, value)
 
+    def copy(self) -> _BlockCache:  # type: ignore[override]
+        out = _BlockCache()
+        out.update(self)  # dict.update: not counted as writes to the copy's aggregate
+        return out
+
 
 class _Aggregate:
     """The largest cached abscissa and the uncertified blocks over a structure's components.
@@ -379,12 +384,6 @@ class _Aggregate:
         self.pending: set[int] = set()
         self.writes = -1  # the cache's write count this aggregate has seen
         self.seq = 0
-
-    def copy(self) -> _Aggregate:
-        out = _Aggregate()
-        out.heap, out.bad, out.pending = list(self.heap), dict(self.bad), set(self.pending)
-        out.writes, out.seq = self.writes, self.seq
-        return out
 
     def push(self, cid: int, key: frozenset[int], value: tuple[float, bool]) -> None:
         self.seq += 1
@@ -514,7 +513,7 @@ class _Structure:
         out.kinds = set(self.kinds)
         out._next = self._next
         out.qcache = dict(self.qcache)  # a trial may place an agent elsewhere: own entries
-        out.aggs = {i: (c, a.copy()) for i, (c, a) in self.aggs.items()}
+        out.aggs = {}  # rebuilt on first use (O(N), as this copy); no stale caches kept
         out.ill = self.ill
         return out
 
