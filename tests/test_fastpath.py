@@ -183,6 +183,20 @@ def test_householder_reduction_is_the_orthonormal_one(cls):
 
 
 # ------------------------------------------------------------ whole syntheses
+def assert_same_steps(steps_a, steps_b, gain_rtol=1e-9, end_rtol=1e-7):
+    """Two syntheses' steps agree: statuses, certificates, gains and every interval end."""
+    for a, b in zip(steps_a, steps_b, strict=True):
+        assert a.min_gain_status == b.min_gain_status, a.index
+        assert a.certified == b.certified, a.index
+        assert a.gain == pytest.approx(b.gain, rel=gain_rtol), a.index
+        assert len(a.stabilizing_intervals) == len(b.stabilizing_intervals), a.index
+        for x, y in zip(a.stabilizing_intervals, b.stabilizing_intervals, strict=True):
+            for u, v in ((x.low, y.low), (x.high, y.high)):
+                assert (u is None) == (v is None), a.index
+                if u is not None:
+                    assert u == pytest.approx(v, rel=end_rtol), a.index
+
+
 def _without_fast_path(monkeypatch):
     monkeypatch.setattr(syn, "FAST_BLOCK", 10**9)
 
@@ -202,16 +216,8 @@ def test_synthesis_fast_path_matches_dense(monkeypatch):
     _without_fast_path(monkeypatch)
     dense = syn.synthesize(f, p, mo, margins=False)
     assert all(s.method in ("level-set", "scale-invariant", "none") for s in dense.steps)
+    assert_same_steps(fast.steps, dense.steps)
     for a, b in zip(fast.steps, dense.steps, strict=True):
-        assert a.min_gain_status == b.min_gain_status, a.index
-        assert a.certified == b.certified, a.index
-        assert a.gain == pytest.approx(b.gain, rel=1e-9)
-        assert len(a.stabilizing_intervals) == len(b.stabilizing_intervals), a.index
-        for x, y in zip(a.stabilizing_intervals, b.stabilizing_intervals, strict=True):
-            for u, v in ((x.low, y.low), (x.high, y.high)):
-                assert (u is None) == (v is None)
-                if u is not None:
-                    assert u == pytest.approx(v, rel=1e-7)
         if a.spectral_abscissa is not None:
             assert a.spectral_abscissa == pytest.approx(b.spectral_abscissa, rel=1e-6, abs=1e-12)
     assert fast.final is not None and fast.final.certified == dense.final.certified

@@ -19,6 +19,7 @@ from hetform.dynamics import edge_blocks
 from hetform.generate import grow
 from hetform.model import BEARING, DISTANCE, make_formation
 from hetform.structure import merge_order
+from tests.test_fastpath import assert_same_steps
 
 
 def _per_step(f, gains, mode):
@@ -141,15 +142,6 @@ def test_skipping_ill_conditioned_eigendecompositions_changes_no_answer(monkeypa
     assert sum(skipped) >= 5
     monkeypatch.setattr(syn._System, "skip_eig", lambda self, key: False)
     full = syn.synthesize(f, p, mo, margins=False)
-    for a, b in zip(fast.steps, full.steps, strict=True):
-        assert a.min_gain_status == b.min_gain_status, a.index
-        # interval ends (and gains chosen from them) to the root-finding's precision: the
-        # unskipped run may also get the Nyquist candidates, so a different grid
-        assert a.certified == b.certified, a.index
-        assert a.gain == pytest.approx(b.gain, rel=1e-9), a.index
-        assert len(a.stabilizing_intervals) == len(b.stabilizing_intervals), a.index
-        for x, y in zip(a.stabilizing_intervals, b.stabilizing_intervals, strict=True):
-            for u, v in ((x.low, y.low), (x.high, y.high)):
-                assert (u is None) == (v is None)
-                if u is not None:
-                    assert u == pytest.approx(v, rel=1e-7)
+    # interval ends (and gains chosen from them) to the root-finding's precision: the
+    # unskipped run may also get the Nyquist candidates, so a different grid
+    assert_same_steps(fast.steps, full.steps)
