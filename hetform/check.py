@@ -42,6 +42,11 @@ DENSE_RANK_AGENTS = 200
 #: Largest formation for which ``check`` also certifies the stability of every
 #: enumerated realization other than the selected one (each is a full analysis).
 REALIZATION_STABILITY_AGENTS = 500
+#: Above this many agents the other realizations' verdicts come from the block-triangular
+#: path (:func:`hetform.dynamics.block_stability`: the spectrum is the union of the strongly
+#: connected blocks' spectra, so the verdict is the dense one at O(sum b^3) instead of
+#: O(n^3)); below it from the dense reduced matrix, like the target's.
+REALIZATION_BLOCKS_AGENTS = 100
 #: ``check`` certifies the spec's gains only when the largest strongly connected component
 #: of the sensing digraph has at most this many coordinates (2 per agent): every merge step
 #: that changes it costs dense O(b^3) work, so beyond it the run would take hours; a
@@ -274,7 +279,13 @@ def _stability(
     per_real = tuple(
         stab
         if k == shape.selected
-        else stability(formation, p, _gains_at(formation, gains, shape.positions, p), certify=False)
+        else stability(
+            formation,
+            p,
+            _gains_at(formation, gains, shape.positions, p),
+            certify=False,
+            structure="blocks" if formation.n > REALIZATION_BLOCKS_AGENTS else "dense",
+        )
         for k, p in enumerate(shape.realizations)
         if formation.n <= REALIZATION_STABILITY_AGENTS
     )

@@ -309,3 +309,18 @@ def test_check_says_when_other_realizations_are_not_analysed():
     assert rep.shape is not None and rep.shape.count > 1
     assert rules["stability-realizations-unchecked"].severity == "info"
     assert rep.realization_stability == ()
+
+
+def test_other_realizations_block_verdicts_equal_dense(monkeypatch):
+    # the other realizations of a grown formation: block-triangular verdicts (used above
+    # REALIZATION_BLOCKS_AGENTS) against the dense reduced matrix, realization by realization
+    f = grow(40, seed=1, interconnection_share=0.2, gains=1.0)
+    monkeypatch.setattr(check_mod, "REALIZATION_BLOCKS_AGENTS", 10**9)
+    dense = check_formation(f).realization_stability
+    monkeypatch.setattr(check_mod, "REALIZATION_BLOCKS_AGENTS", 0)
+    blocks = check_formation(f).realization_stability
+    assert len(dense) == len(blocks) >= 16
+    assert any(not s.stable for s in dense) and any(s.stable for s in dense)
+    for a, b in zip(dense, blocks, strict=True):
+        assert a.stable == b.stable
+        assert a.spectral_abscissa == pytest.approx(b.spectral_abscissa, rel=1e-8, abs=1e-12)
