@@ -1552,7 +1552,10 @@ def _block_modes(
             rhs = J[up][:, ci] @ v
             M = (lam * scipy.sparse.identity(up.size, format="csc") - Juu).tocsc()
             try:
-                x[up] = scipy.sparse.linalg.spsolve(M, rhs)
+                # the blocks are in topological order, so M is block upper triangular as
+                # it stands: the natural column order has no fill-in (O(nnz)); COLAMD's
+                # reordering fills it in (seconds at 10,000 agents)
+                x[up] = scipy.sparse.linalg.spsolve(M, rhs, permc_spec="NATURAL")
             except RuntimeError:  # singular: lambda also an eigenvalue upstream
                 continue
         ws.append(lam)
