@@ -1324,18 +1324,37 @@ def test_incremental_components_and_fast_blocks_match_the_generic_path(n, seed):
         assert fast.n_sinks == slow.n_sinks == 1
 
 
-@pytest.mark.parametrize("n, seed", [(14, 2)])
-def test_synthesize_fast_path_matches_the_generic_path(n, seed):
-    # the incremental-component path against the rebuild-everything path: the same
-    # intervals (to 1e-9 relative: both refine to ROOT_RTOL), gains, verdicts, margins
+@pytest.mark.parametrize(
+    "n, seed, second, gains",
+    [
+        (14, 2, "coleader", None),
+        # second neighbours anywhere: one edge merges several components at once
+        (30, 3, "any", None),
+        # the spec's gains, uncertified placements: some merged formations are unstable
+        (30, 4, "any", 1.0),
+    ],
+)
+def test_synthesize_fast_path_matches_the_generic_path(n, seed, second, gains):
+    # the incremental-component path (cached blocks kept in a heap, _Aggregate) against
+    # the rebuild-everything path: the same intervals (to 1e-9 relative: both refine to
+    # ROOT_RTOL), gains, verdicts, margins
     from hetform.generate import grow
     from hetform.structure import merge_order
 
-    f = grow(n, seed=seed, interconnection_share=0.5)
+    f = grow(
+        n,
+        seed=seed,
+        interconnection_share=0.5,
+        c2_second=second,
+        gains=gains,
+        certify=gains is None,
+    )
     p, mer = f.sketch(), merge_order(f)
     a = synthesize(f, p, mer)
     b = synthesize(f, p, mer, use_structure=False)
     assert a.certified == b.certified
+    if gains is not None:
+        assert any(not s.certified for s in a.steps)
     for sa, sb in zip(a.steps, b.steps, strict=True):
         assert (sa.certified, sa.min_gain_status, sa.gain_source) == (
             sb.certified,
