@@ -45,7 +45,7 @@ import scipy.sparse
 
 from hetform.dynamics import jacobian, resolve_gains, stability_threshold, trivial_motions
 from hetform.model import BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
-from hetform.shape import ShapeResult, constraint_errors, diameter, realize
+from hetform.shape import ShapeResult, constraint_errors, diameter, shape_and_target
 
 __all__ = [
     "Classification",
@@ -681,13 +681,7 @@ def find_equilibria(
     solver the starts hit; more starts, more confidence.  For distance-only
     formations rotating formations (constant angular velocity) are not searched.
     """
-    if shape is None:
-        shape = realize(formation)
-    if target is None:
-        target = shape.positions
-    if target is None:
-        raise ValueError("the constraints have no realization: there is no target to analyse")
-    target = np.asarray(target, dtype=float)
+    shape, target = shape_and_target(formation, shape, target)
     fld = Field(formation, target, gains)
     cls = formation.formation_class
     d = diameter(target)

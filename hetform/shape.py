@@ -765,3 +765,19 @@ def realize(
         ambiguous=ambiguous,
         findings=tuple(findings),
     )
+
+
+def shape_and_target(
+    formation: Formation, shape: ShapeResult | None = None, target: np.ndarray | None = None
+) -> tuple[ShapeResult, np.ndarray]:
+    """The given shape and target, else the realization :func:`realize` selects.
+
+    Raises ValueError when the constraints have no realization (no target shape).
+    """
+    if shape is None:
+        shape = realize(formation)
+    if target is None:
+        target = shape.positions
+    if target is None:
+        raise ValueError("the constraints have no realization: there is no target shape")
+    return shape, np.asarray(target, dtype=float)

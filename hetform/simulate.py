@@ -55,7 +55,7 @@ from hetform.equilibria import (
 )
 from hetform.errors import SpecError
 from hetform.model import Formation
-from hetform.shape import ShapeResult, diameter, realize
+from hetform.shape import ShapeResult, diameter, shape_and_target
 
 __all__ = [
     "OUTCOMES",
@@ -766,7 +766,7 @@ def simulate(
     -------
     SimulationResult
     """
-    shape, target = _shape_and_target(formation, shape, target)
+    shape, target = shape_and_target(formation, shape, target)
     X0 = np.asarray(initial, dtype=float)
     if X0.ndim == 2:
         X0 = X0[None]
@@ -844,19 +844,6 @@ def largest_certain(sigmas: Sequence[float], results: Sequence[SimulationResult]
     return best
 
 
-def _shape_and_target(
-    formation: Formation, shape: ShapeResult | None, target: np.ndarray | None
-) -> tuple[ShapeResult, np.ndarray]:
-    """The given shape and target, else the realization :func:`hetform.shape.realize` selects."""
-    if shape is None:
-        shape = realize(formation)
-    if target is None:
-        target = shape.positions
-    if target is None:
-        raise ValueError("the constraints have no realization: there is no target shape")
-    return shape, np.asarray(target, dtype=float)
-
-
 def sweep(
     formation: Formation,
     sigmas: Sequence[float],
@@ -874,7 +861,7 @@ def sweep(
     ``largest_certain`` sigma is the largest one up to which all runs converged to
     the desired shape.
     """
-    shape, target = _shape_and_target(formation, shape, target)
+    shape, target = shape_and_target(formation, shape, target)
     results = []
     k = len(sigmas)
     for i, s in enumerate(sigmas):

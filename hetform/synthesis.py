@@ -1035,9 +1035,14 @@ class _System:
         ``k = 1`` holds for every ``k > 0`` -- exact, with no search (Proposition 3's
         situation).  For the margin ``r = 0`` only: a required rate is not scale free.
         """
-        if not self.blocks or any(np.any(b.A0) for b in self.blocks):
-            return None
-        return self.alpha_const < 0 and all(_alpha(b.A1) + _eps(b.A1) < 0 for b in self.blocks)
+        if not hasattr(self, "_scale"):  # asked by the level set and by _stable_below
+            if not self.blocks or any(np.any(b.A0) for b in self.blocks):
+                self._scale: bool | None = None
+            else:
+                self._scale = self.alpha_const < 0 and all(
+                    _alpha(b.A1) + _eps(b.A1) < 0 for b in self.blocks
+                )
+        return self._scale
 
     def breakpoints(self, r: float, lo: float, hi: float) -> tuple[list[float], bool]:
         """Candidate gains where an eigenvalue may cross ``Re = -r``, and whether they are
