@@ -37,11 +37,11 @@ __all__ = [
 
 #: Rule id -> one-line description of every finding of the analysis (after loading).
 ANALYSIS_RULES: dict[str, str] = {
-    "shape-inconsistent": "no shape satisfies the constraints (they contradict each other)",
+    "shape-inconsistent": "no shape satisfies the constraints (they contradict each other), or none was found within the search limit",
     "shape-ambiguous": "the constraints admit several shapes and no positions choose one",
     "shape-sketch": "the sketch positions are far from the shape the constraints give",
     "shape-method": "the shape was found by least squares; other realizations may exist",
-    "shape-capped": "the enumeration of realizations stopped at its cap; there may be more",
+    "shape-capped": "the enumeration of realizations stopped at its cap or search limit; there may be more",
     "rigidity-generic": "the graph is not generically rigid: some constraint is missing",
     "rigidity-degenerate": "the graph is rigid but the target shape is a degenerate position",
     "rigidity-near-degenerate": "the target shape is close to degenerate (a slow, soft mode)",

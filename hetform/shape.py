@@ -19,9 +19,13 @@ trivial motion) is selected.
 Complexity: the construction order is found in O(n + m); each enumerated
 realization costs O(n + m) (agents that would coincide are found with a hash
 grid, O(1) per candidate), and at most ``max(2, ENUMERATION_WORK // n)``
-realizations are enumerated, so the enumeration is O(n + m) in all; the
-least-squares fallback costs O(starts * iterations * m * n) with a dense
-Jacobian.
+realizations are enumerated, so the enumeration is O(n + m) in all, and it stops
+after :func:`placement_budget` placements (branches that fail late would otherwise
+make it exponential: a formation with no realization); the
+least-squares fallback (analytic Jacobian: dense up to 100 agents, sparse with
+LSMR above) costs at most ``LSQ_MAX_NFEV`` iterations per start, each O(m n)
+dense or O(m) per LSMR iteration sparse, with ``max(2, LSQ_WORK // n)`` starts
+(at most 16).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from dataclasses import dataclass, field
 from itertools import combinations
 
 import numpy as np
+import scipy.sparse
 from scipy.optimize import least_squares
 
 from hetform.model import (
@@ -40,6 +45,7 @@ from hetform.model import (
     Edge,
     Finding,
     Formation,
+    Loc,
     finding_at,
 )
 
@@ -56,11 +62,33 @@ SKETCH_TOL = 0.05
 AMBIGUITY_RATIO = 2.0
 #: Starts of the least-squares fallback (sketch first when given, then seeded random).
 LSQ_STARTS = 16
+#: Residual evaluations per least-squares start (each with one analytic Jacobian).
+LSQ_MAX_NFEV = 200
+#: The starts are capped at ``max(2, LSQ_WORK // n)`` (16 up to 50 agents, 2 from 400):
+#: random starts of a large formation almost never reach a realization.
+LSQ_WORK = 800
+#: Starts and residual evaluations of the least-squares search that only measures how
+#: far an inconsistent formation (one whose construction fails) is from any shape.
+LSQ_DIAGNOSTIC_STARTS = 2
+LSQ_DIAGNOSTIC_NFEV = 100
 #: Most agent positions (realizations x agents) the enumeration stores: the cap on
 #: realizations is lowered to ``max(2, ENUMERATION_WORK // n)`` for large formations,
 #: so the enumeration stays linear in ``n`` (256 realizations up to 3,906 agents,
 #: 100 at 10,000, 10 at 100,000).
 ENUMERATION_WORK = 1_000_000
+#: Agent placements one enumeration may try beyond ``2 n`` (:func:`placement_budget`;
+#: about 10 us each): a formation with no realization can have an exponential tree.
+PLACEMENT_WORK = 200_000
+
+
+def placement_budget(n: int) -> int:
+    """Most agent placements (candidate computations) of one enumeration: ``PLACEMENT_WORK + 2 n``.
+
+    ``2 n`` leaves room for the greedy first realization with some backtracking
+    at any size; the enumeration stops there (``exhausted``) instead of searching
+    an exponential tree.
+    """
+    return PLACEMENT_WORK + 2 * n
 
 
 def enumeration_cap(n: int, max_realizations: int = MAX_REALIZATIONS) -> int:
@@ -363,13 +391,21 @@ def _enumerate(
     p0: np.ndarray,
     sketch: np.ndarray | None,
     cap: int,
-) -> tuple[list[np.ndarray], bool, tuple[int, str] | None]:
+    budget: int | None = None,
+) -> tuple[list[np.ndarray], bool, tuple[int, str, Loc | None] | None, bool]:
     """Depth-first enumeration of the construction's candidate tree.
 
     Children are visited nearest-to-sketch first, so the first leaf is the
-    greedy nearest realization.  Returns (realizations, capped, first_failure)
-    where ``first_failure`` names an agent with no candidate on some branch.
+    greedy nearest realization.  Returns (realizations, capped, first_failure,
+    exhausted) where ``first_failure`` names an agent with no candidate on some
+    branch (index, its constraints, where the first is in the spec) and ``exhausted`` says the search stopped at ``budget`` placements
+    (default :func:`placement_budget`) with branches left: when no branch
+    succeeds, the tree has up to ``2^n`` of them (every agent with two
+    candidates, a conflict near the end), so proving that none does can take
+    exponential time; ``capped`` is then True too (more realizations may exist).
     """
+    if budget is None:
+        budget = placement_budget(formation.n)
     n = formation.n
     pos_in_order = {v: k for k, v in enumerate(order)}
     # For each agent after the core: the edges to agents placed before it.
@@ -385,7 +421,8 @@ def _enumerate(
     )
     tol_abs = CONSTRAINT_TOL
     out: list[np.ndarray] = []
-    failure: tuple[int, str] | None = None
+    failure: tuple[int, str, Loc | None] | None = None
+    placed = 0  # candidates() calls, against the budget
     p = p0.copy()
     # Agents on a uniform grid of cell size ``cell`` (>= the coincidence distance ``close``):
     # a point can only coincide with agents in its own or the 8 neighbouring cells.  Agents
@@ -420,7 +457,8 @@ def _enumerate(
         _put(v)
 
     def candidates(k: int) -> list[np.ndarray]:
-        nonlocal failure
+        nonlocal failure, placed
+        placed += 1
         v = order[k]
         es = back[v]
         curves = [_curve(e, v, p) for e in es]
@@ -456,17 +494,22 @@ def _enumerate(
                 good.append(q.copy())
         if not good and failure is None:
             names = ", ".join(formation.edge_key(e) for e in es)
-            failure = (v, names)
+            loc = next((e.loc for e in es if e.loc is not None), formation.agents[v].loc)
+            failure = (v, names, loc)
         if sketch is not None and len(good) > 1:
             good.sort(key=lambda q: float(np.hypot(*(q - sketch[v]))))
         return good
 
     # iterative DFS: stack of (level, candidate list, next index)
     if n <= 2:
-        return [p.copy()], False, None
+        return [p.copy()], False, None, False
+    exhausted = False
     stack: list[tuple[int, list[np.ndarray], int]] = [(2, candidates(2), 0)]
     capped = False
     while stack:
+        if placed >= budget:
+            capped = exhausted = True
+            break
         k, cands, i = stack.pop()
         if i >= len(cands):
             continue
@@ -480,7 +523,7 @@ def _enumerate(
                 break
             continue
         stack.append((k + 1, candidates(k + 1), 0))
-    return out, capped, failure
+    return out, capped, failure, exhausted
 
 
 def _dedupe(
@@ -522,25 +565,86 @@ def _dedupe(
 
 
 # ------------------------------------------------------------- least squares
-def _residuals(formation: Formation, x: np.ndarray) -> np.ndarray:
-    p = x.reshape(-1, 2)
-    res = []
-    for e in formation.edges:
-        z = p[e.head] - p[e.tail]
-        r = float(np.hypot(*z)) + 1e-300
-        if e.kind == DISTANCE:
-            assert e.distance is not None
-            res.append((r - e.distance) / e.distance)
-        else:
-            assert e.bearing is not None
-            res.extend([z[0] / r - e.bearing[0], z[1] / r - e.bearing[1]])
-    return np.asarray(res)
+#: Above this many agents the least-squares fallback uses a sparse Jacobian and LSMR
+#: (``tr_solver="lsmr"``) instead of a dense one with its SVD at every iteration.
+LSQ_SPARSE_AGENTS = 100
+
+
+class _Residuals:
+    """Constraint residuals of a configuration and their analytic Jacobian, vectorized.
+
+    Distance edge ``e = (i, j)``: ``(|z| - d*) / d*`` with ``z = p_j - p_i``, gradient
+    ``+-z^T / (|z| d*)`` for ``p_j`` / ``p_i``.  Bearing edge: ``z / |z| - g*`` (two
+    entries), Jacobian ``+-(I - u u^T) / |z|`` with ``u = z / |z|``.  ``|z|`` is floored
+    at 1e-300 (coincident agents).  O(m) per evaluation; the Jacobian has four
+    nonzeros per distance residual and four per bearing residual row.
+    """
+
+    def __init__(self, formation: Formation) -> None:
+        tails, heads, is_d, dist, g = _targets(formation)
+        self.n = formation.n
+        self.td, self.hd, self.d = tails[is_d], heads[is_d], dist[is_d]
+        self.tb, self.hb, self.g = tails[~is_d], heads[~is_d], g[~is_d]
+        self.sparse = formation.n > LSQ_SPARSE_AGENTS
+
+    def _geometry(self, p: np.ndarray, t: np.ndarray, h: np.ndarray):  # type: ignore[no-untyped-def]
+        z = p[h] - p[t]
+        r = np.hypot(z[:, 0], z[:, 1]) + 1e-300
+        return z, r
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        p = x.reshape(-1, 2)
+        zd, rd = self._geometry(p, self.td, self.hd)
+        zb, rb = self._geometry(p, self.tb, self.hb)
+        return np.concatenate([(rd - self.d) / self.d, (zb / rb[:, None] - self.g).ravel()])
+
+    def jac(self, x: np.ndarray):  # type: ignore[no-untyped-def]
+        p = x.reshape(-1, 2)
+        md, mb = len(self.d), len(self.g)
+        zd, rd = self._geometry(p, self.td, self.hd)
+        zb, rb = self._geometry(p, self.tb, self.hb)
+        gd = zd / (rd * self.d)[:, None]  # (md, 2): d res / d p_head
+        u = zb / rb[:, None]
+        pb = (np.eye(2)[None, :, :] - u[:, :, None] * u[:, None, :]) / rb[:, None, None]
+        # rows: distance residual e; bearing residuals md + 2e + a (a = 0, 1)
+        rows_d = np.repeat(np.arange(md), 2)
+        rows_b = md + np.repeat(np.arange(2 * mb), 2)
+        cols = []
+        vals = []
+        rows = []
+        for sign, who_d, who_b in ((1.0, self.hd, self.hb), (-1.0, self.td, self.tb)):
+            rows += [rows_d, rows_b]
+            cols += [
+                (2 * who_d[:, None] + np.arange(2)[None, :]).ravel(),
+                (2 * np.repeat(who_b, 2)[:, None] + np.arange(2)[None, :]).ravel(),
+            ]
+            vals += [sign * gd.ravel(), sign * pb.reshape(-1, 2).ravel()]
+        shape = (md + 2 * mb, 2 * self.n)
+        J = scipy.sparse.coo_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=shape
+        )
+        return J.tocsr() if self.sparse else J.toarray()
+
+
+def lsq_starts_for(n: int, starts: int = LSQ_STARTS) -> int:
+    """Starts of the least-squares fallback for ``n`` agents: ``min(starts, max(2, LSQ_WORK // n))``."""
+    return min(starts, max(2, LSQ_WORK // max(n, 1)))
 
 
 def _least_squares(
-    formation: Formation, sketch: np.ndarray | None, starts: int, seed: int
+    formation: Formation,
+    sketch: np.ndarray | None,
+    starts: int,
+    seed: int,
+    max_nfev: int = LSQ_MAX_NFEV,
 ) -> tuple[list[np.ndarray], float]:
-    """Multi-start least squares; returns the exact solutions found and the best residual."""
+    """Multi-start least squares; returns the exact solutions found and the best residual.
+
+    Trust-region reflective (:func:`scipy.optimize.least_squares`) with the analytic
+    Jacobian of :class:`_Residuals`: dense with its SVD up to
+    :data:`LSQ_SPARSE_AGENTS` agents, sparse with LSMR above.  At most ``max_nfev``
+    residual evaluations per start; the sketch is the first start when there is one.
+    """
     rng = np.random.default_rng(seed)
     scale = max([e.distance or 0.0 for e in formation.edges] + [1.0])
     x0s = []
@@ -548,18 +652,21 @@ def _least_squares(
         x0s.append(sketch.ravel())
     while len(x0s) < starts:
         x0s.append(rng.normal(scale=scale, size=2 * formation.n))
+    res = _Residuals(formation)
     sols: list[np.ndarray] = []
     best = np.inf
     for x0 in x0s:
         try:
             r = least_squares(
-                lambda x: _residuals(formation, x),
+                res,
                 x0,
+                jac=res.jac,
                 method="trf",
+                tr_solver="lsmr" if res.sparse else "exact",
                 xtol=1e-14,
                 ftol=1e-14,
                 gtol=1e-14,
-                max_nfev=200 * (formation.n + 5),
+                max_nfev=max_nfev,
             )
         except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
             continue
@@ -587,7 +694,8 @@ def realize(
     max_realizations : int
         Enumeration cap (default :data:`MAX_REALIZATIONS`).
     lsq_starts : int
-        Starts of the least-squares fallback.
+        Most starts of the least-squares fallback (:func:`lsq_starts_for` lowers it for
+        large formations; 2 at most for the residual of an inconsistent one).
     seed : int
         Seed of the fallback's random starts (same seed, same result).
 
@@ -622,7 +730,7 @@ def realize(
         return ShapeResult((p,), 1, False, 0, p, 0.0, "construction", (0,), 0.0, (0.0,))
 
     reals: list[np.ndarray] = []
-    capped = False
+    capped = exhausted = False
     method = "construction"
     order: list[int] | None = None
     residual = 0.0
@@ -636,21 +744,48 @@ def realize(
         p0[b] = p0[a] + zab
         # the core pair's own extra edges are checked as part of the result
         cap = enumeration_cap(n, max_realizations)
-        reals, capped, failure = _enumerate(formation, order, p0, sketch, cap)
+        reals, capped, failure, exhausted = _enumerate(formation, order, p0, sketch, cap)
         targets = _targets(formation)
         reals = [r for r in reals if float(np.max(_errors(targets, r))) <= CONSTRAINT_TOL * 10]
         if not reals:
-            _, best = _least_squares(formation, sketch, lsq_starts, seed)
+            tries = min(lsq_starts, LSQ_DIAGNOSTIC_STARTS)
+            sols, best = _least_squares(formation, sketch, tries, seed, LSQ_DIAGNOSTIC_NFEV)
+            if exhausted and sols:
+                # the search limit stopped the construction, least squares found a shape
+                method = "least-squares"
+                reals = sols
+                capped = exhausted = False  # the info finding below says others may exist
+                findings.append(
+                    Finding(
+                        "shape-method",
+                        "info",
+                        f"the construction stopped after {placement_budget(n):,} agent placements "
+                        f"(its search limit) without a shape; least squares from {tries} starts "
+                        f"found {len(sols)}: other realizations may exist",
+                    )
+                )
+        if not reals:
             where = ""
             if failure is not None:
-                where = f" no position of {formation.agents[failure[0]].id} satisfies {failure[1]};"
+                where = (
+                    f" no position of {formation.agents[failure[0]].id} satisfies {failure[1]}"
+                    + (" on the branches tried;" if exhausted else ";")
+                )
+            head = (
+                f"no shape found: the construction stopped after {placement_budget(n):,} agent "
+                "placements (its search limit: a formation with no shape can have an exponential "
+                "number of branches) and least squares found none either;"
+                if exhausted
+                else "no shape satisfies all constraints:"
+            )
             findings.append(
-                Finding(
+                finding_at(
                     "shape-inconsistent",
                     "error",
-                    f"no shape satisfies all constraints:{where} the smallest constraint error "
+                    f"{head}{where} the smallest constraint error "
                     f"reached by least squares is {best:.3g} (tolerance {CONSTRAINT_TOL:g}); "
                     "correct the distances/bearings or remove the conflicting edge",
+                    failure[2] if failure is not None else None,
                 )
             )
             return ShapeResult(
@@ -659,6 +794,7 @@ def realize(
     else:
         method = "least-squares"
         order = []
+        lsq_starts = lsq_starts_for(n, lsq_starts)
         sols, best = _least_squares(formation, sketch, lsq_starts, seed)
         reals = sols
         if not reals:
@@ -736,7 +872,16 @@ def realize(
                 formation.agents[worst].loc,
             )
         )
-    if capped:
+    if capped and exhausted:
+        findings.append(
+            Finding(
+                "shape-capped",
+                "info",
+                f"enumeration stopped at its search limit of {placement_budget(n):,} agent "
+                f"placements after {len(reals)} realizations; there may be more",
+            )
+        )
+    elif capped:
         cap = enumeration_cap(n, max_realizations)
         why = (
             f" (the cap is {max_realizations}, lowered to {ENUMERATION_WORK:,} agent placements "

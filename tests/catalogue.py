@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from hetform.model import Formation, make_formation
 
 S2 = math.sqrt(2.0) / 2.0
@@ -99,3 +101,37 @@ def no_mixed_pair() -> Formation:
     ]
     edges = [("A", "B"), ("B", "C"), ("C", "A"), ("D", "A"), ("D", "B"), ("D", "C")]
     return make_formation(agents, edges, name="no-mixed-pair")
+
+
+def no_core_chain(n: int, seed: int = 0) -> Formation:
+    """:func:`no_mixed_pair`'s K4-like core (no pair with both kinds of edge) plus ``n - 4``
+    agents joining two random earlier agents each, placed off their midpoint along
+    the normal by 0.6 to 1 times their distance (well-conditioned triangles).
+
+    No construction applies (no core pair), so the shape comes from least squares;
+    the sketch positions satisfy every constraint (they define them).
+    """
+    rng = np.random.default_rng(seed)
+    agents = [
+        ("A", "distance", (0.0, 0.0)),
+        ("B", "bearing", (2.1, 0.3)),
+        ("C", "distance", (0.7, 1.9)),
+        ("D", "bearing", (2.6, 2.2)),
+    ]
+    edges = [("A", "B"), ("B", "C"), ("C", "D"), ("D", "A"), ("A", "C"), ("B", "D")]
+    pos = [np.array(a[2], dtype=float) for a in agents]
+    for i in range(4, n):
+        while True:
+            a, b = (int(x) for x in rng.choice(i, 2, replace=False))
+            d = pos[b] - pos[a]
+            length = float(np.hypot(*d))
+            if 0.5 < length < 6.0:
+                break
+        normal = np.array([-d[1], d[0]]) / length
+        p = (pos[a] + pos[b]) / 2 + normal * length * rng.uniform(0.6, 1.0) * rng.choice([-1, 1])
+        pos.append(p)
+        name = f"X{i}"
+        kind = "distance" if rng.random() < 0.5 else "bearing"
+        agents.append((name, kind, (float(p[0]), float(p[1]))))
+        edges += [(name, agents[a][0]), (name, agents[b][0])]
+    return make_formation(agents, edges, name=f"no-core-chain-{n}")

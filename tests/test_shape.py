@@ -14,7 +14,7 @@ from hetform.shape import (
     constraint_errors,
     realize,
 )
-from tests.catalogue import laman_distance, no_mixed_pair, six_agents, two_agents
+from tests.catalogue import laman_distance, no_core_chain, no_mixed_pair, six_agents, two_agents
 
 
 def _independent_errors(f, p):
@@ -150,3 +150,138 @@ def test_constraint_errors_zero_at_realization():
     f = six_agents()
     r = realize(f)
     assert np.max(constraint_errors(f, r.positions)) < 1e-9
+
+
+# ------------------------------------------------- least squares, search limit
+def _stretched(n: int, factor: float = 1.7):
+    """A grown formation with its first distance edge past the middle made ``factor``
+    times too long: that agent's two circles no longer meet, on every branch."""
+    from hetform.generate import grow
+
+    f = grow(n, seed=1, certify=False)
+    sk = f.sketch()
+    agents = [(a.id, a.sensing, tuple(sk[i])) for i, a in enumerate(f.agents)]
+    edges, bad = [], None
+    for k, e in enumerate(f.edges):
+        d = None
+        if bad is None and k > len(f.edges) // 2 and e.kind == "distance":
+            d, bad = factor * float(np.hypot(*(sk[e.head] - sk[e.tail]))), k
+        edges.append((f.agents[e.tail].id, f.agents[e.head].id, d, None))
+    return make_formation(agents, edges)
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+def test_least_squares_jacobian_matches_finite_differences(sparse):
+    from hetform.shape import _Residuals
+
+    f = no_core_chain(12, seed=2)
+    res = _Residuals(f)
+    res.sparse = sparse
+    x = np.random.default_rng(0).normal(scale=3.0, size=2 * f.n)
+    J = res.jac(x)
+    J = J.toarray() if sparse else J
+    h = 1e-6
+    num = np.array([(res(x + h * e) - res(x - h * e)) / (2 * h) for e in np.eye(2 * f.n)]).T
+    assert J.shape == num.shape == (len(res(x)), 2 * f.n)
+    np.testing.assert_allclose(J, num, atol=1e-7)
+    # and the residuals are the constraint errors (up to sign and the bearing's 2 parts)
+    p = x.reshape(-1, 2)
+    r = res(x)
+    md = int(np.sum([e.kind == "distance" for e in f.edges]))
+    dist = np.abs(r[:md])
+    bear = np.hypot(r[md::2], r[md + 1 :: 2])
+    errs = _independent_errors(f, p)
+    kinds = np.array([e.kind == "distance" for e in f.edges])
+    np.testing.assert_allclose(np.sort(dist), np.sort(errs[kinds]), rtol=1e-12)
+    np.testing.assert_allclose(np.sort(bear), np.sort(errs[~kinds]), rtol=1e-12)
+
+
+@pytest.mark.parametrize("sparse_above", [1000, 0])
+def test_least_squares_fallback_reaches_a_realization_from_a_rough_sketch(
+    monkeypatch, sparse_above
+):
+    # 40 agents, no construction: from a sketch 5 % of the spread off, the dense (SVD) and
+    # the sparse (LSMR) trust-region steps both reach a configuration meeting every
+    # constraint, the same shape up to translation (heterogeneous: unique near the sketch)
+    import hetform.shape as shape_mod
+
+    monkeypatch.setattr(shape_mod, "LSQ_SPARSE_AGENTS", sparse_above)
+    exact = no_core_chain(40, seed=1)
+    sk = exact.sketch()
+    rough = sk + np.random.default_rng(5).normal(scale=0.5, size=sk.shape)
+    agents = [(a.id, a.sensing, tuple(rough[i])) for i, a in enumerate(exact.agents)]
+    edges = [
+        (
+            exact.agents[e.tail].id,
+            exact.agents[e.head].id,
+            e.distance if e.kind == "distance" else tuple(e.bearing),
+            None,
+        )
+        for e in exact.edges
+    ]
+    f = make_formation(agents, edges)
+    r = realize(f)
+    assert r.method == "least-squares" and r.count >= 1
+    assert np.max(_independent_errors(f, r.positions)) <= CONSTRAINT_TOL
+    d = r.positions - sk
+    np.testing.assert_allclose(d - d.mean(axis=0), 0.0, atol=1e-5)
+
+
+def test_least_squares_starts_shrink_with_size():
+    from hetform.shape import LSQ_STARTS, LSQ_WORK, lsq_starts_for
+
+    assert lsq_starts_for(10) == LSQ_STARTS == 16
+    assert lsq_starts_for(100) == LSQ_WORK // 100 == 8
+    assert lsq_starts_for(10_000) == 2
+    assert lsq_starts_for(10, 1) == 1
+
+
+def test_inconsistent_construction_stops_at_its_search_limit(monkeypatch):
+    # Without a limit the depth-first search proves that no branch works, which takes 2^k
+    # placements for k two-candidate agents before the conflict; with a limit of a few
+    # placements it stops, says so (not "no shape satisfies"), and still names the agent
+    import hetform.shape as shape_mod
+
+    f = _stretched(30)
+    full = realize(f)
+    (msg,) = [x.message for x in full.findings if x.rule == "shape-inconsistent"]
+    assert msg.startswith("no shape satisfies all constraints") and "search limit" not in msg
+    monkeypatch.setattr(shape_mod, "PLACEMENT_WORK", 0)  # budget 2 n = 60 placements
+    cut = realize(f)
+    assert cut.count == 0 and cut.positions is None
+    (msg,) = [x.message for x in cut.findings if x.rule == "shape-inconsistent"]
+    assert "stopped after 60 agent placements (its search limit" in msg
+    assert "on the branches tried" in msg
+
+
+def test_search_limit_then_least_squares_finds_the_shape(monkeypatch):
+    # a consistent formation whose construction is cut off before its first leaf: the shape
+    # then comes from least squares (from the sketch), labelled as such
+    import hetform.shape as shape_mod
+    from hetform.generate import grow
+
+    f = grow(20, seed=3, certify=False)
+    monkeypatch.setattr(shape_mod, "placement_budget", lambda n: 5)
+    r = realize(f)
+    assert r.method == "least-squares" and r.count >= 1 and not r.capped
+    assert np.max(_independent_errors(f, r.positions)) <= CONSTRAINT_TOL
+    (info,) = [x.message for x in r.findings if x.rule == "shape-method"]
+    assert "stopped after 5 agent placements" in info
+    monkeypatch.undo()
+    whole = realize(f)
+    assert whole.method == "construction"
+    np.testing.assert_allclose(r.positions, whole.positions, atol=1e-6)
+
+
+def test_inconsistent_construction_points_at_the_failing_agents_edge():
+    # from a spec file: the error is located at the first constraint of the agent that has
+    # no position, the line a user edits
+    from hetform.check import check_text
+    from hetform.writespec import formation_yaml
+
+    text = formation_yaml(_stretched(30))
+    rep = check_text(text, "stretched.yaml")
+    (bad,) = [x for x in rep.findings if x.rule == "shape-inconsistent"]
+    agent = bad.message.split("no position of ")[1].split(" ")[0]
+    first = next(i for i, line in enumerate(text.splitlines(), 1) if f'{{from: "{agent}"' in line)
+    assert bad.line == first and bad.column is not None
