@@ -71,6 +71,9 @@ LSQ_WORK = 800
 #: far an inconsistent formation (one whose construction fails) is from any shape.
 LSQ_DIAGNOSTIC_STARTS = 2
 LSQ_DIAGNOSTIC_NFEV = 100
+#: LSMR iterations per step of that search (sparse Jacobian only): an inconsistent
+#: system's steps can take thousands (10,000 agents: 42 s per start unbounded, 4 s so).
+LSQ_DIAGNOSTIC_LSMR_ITER = 100
 #: Most agent positions (realizations x agents) the enumeration stores: the cap on
 #: realizations is lowered to ``max(2, ENUMERATION_WORK // n)`` for large formations,
 #: so the enumeration stays linear in ``n`` (256 realizations up to 3,906 agents,
@@ -637,13 +640,15 @@ def _least_squares(
     starts: int,
     seed: int,
     max_nfev: int = LSQ_MAX_NFEV,
+    lsmr_maxiter: int | None = None,
 ) -> tuple[list[np.ndarray], float]:
     """Multi-start least squares; returns the exact solutions found and the best residual.
 
     Trust-region reflective (:func:`scipy.optimize.least_squares`) with the analytic
     Jacobian of :class:`_Residuals`: dense with its SVD up to
     :data:`LSQ_SPARSE_AGENTS` agents, sparse with LSMR above.  At most ``max_nfev``
-    residual evaluations per start; the sketch is the first start when there is one.
+    residual evaluations per start (and ``lsmr_maxiter`` LSMR iterations per step, when
+    given); the sketch is the first start when there is one.
     """
     rng = np.random.default_rng(seed)
     scale = max([e.distance or 0.0 for e in formation.edges] + [1.0])
@@ -663,6 +668,7 @@ def _least_squares(
                 jac=res.jac,
                 method="trf",
                 tr_solver="lsmr" if res.sparse else "exact",
+                tr_options={"maxiter": lsmr_maxiter} if res.sparse and lsmr_maxiter else {},
                 xtol=1e-14,
                 ftol=1e-14,
                 gtol=1e-14,
@@ -749,7 +755,9 @@ def realize(
         reals = [r for r in reals if float(np.max(_errors(targets, r))) <= CONSTRAINT_TOL * 10]
         if not reals:
             tries = min(lsq_starts, LSQ_DIAGNOSTIC_STARTS)
-            sols, best = _least_squares(formation, sketch, tries, seed, LSQ_DIAGNOSTIC_NFEV)
+            sols, best = _least_squares(
+                formation, sketch, tries, seed, LSQ_DIAGNOSTIC_NFEV, LSQ_DIAGNOSTIC_LSMR_ITER
+            )
             if exhausted and sols:
                 # the search limit stopped the construction, least squares found a shape
                 method = "least-squares"
