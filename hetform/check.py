@@ -129,7 +129,8 @@ def check_formation(
     Complexity for a formation with a construction order (every agent joining
     with two constraints, e.g. one given by ``merge:``): ``O(n + m)`` per stage
     -- generic rigidity by the merge-order certificate
-    (:func:`hetform.pebble.merge_independent`; else the global pebble game,
+    (:func:`hetform.pebble.merge_independent`, on the spec's ``merge:`` or on the
+    order :func:`hetform.pebble.peel_order` finds; else the global pebble game,
     ``O(n m)`` worst case), realizations by one intersection per agent with
     an enumeration capped at ``hetform.shape.ENUMERATION_WORK`` positions,
     the rank at the shape by the construction

@@ -40,6 +40,8 @@ __all__ = [
     "PebbleGame",
     "generic_rigidity",
     "merge_independent",
+    "order_independent",
+    "peel_order",
     "prefix_ranks",
     "step_increment",
 ]
@@ -319,7 +321,11 @@ def merge_independent(formation: Formation) -> bool:
     constraint (:func:`step_increment`).  Cost ``O(m + c m_c)`` for a core of
     ``c`` agents and ``m_c`` edges.  False says nothing (use the global game).
     """
-    merge = formation.merge
+    return order_independent(formation, formation.merge)
+
+
+def order_independent(formation: Formation, merge: Sequence[Sequence[int]] | None) -> bool:
+    """:func:`merge_independent` for the build order ``merge`` (groups of agent indices)."""
     if not merge:
         return False
     n = formation.n
@@ -346,6 +352,46 @@ def merge_independent(formation: Formation) -> bool:
             return False
     game = MixedPebbleGame(n)
     return all(game.try_add(e.tail, e.head, e.kind) for e in core_edges)
+
+
+def peel_order(formation: Formation) -> list[list[int]] | None:
+    """A build order by single-agent steps of two edges each, found by peeling.
+
+    While more than two agents remain, remove one with exactly two edges among
+    the remaining ones (a stack of candidates; degrees only decrease).  The
+    agents left are the core; the removed ones, in reverse, join one at a time
+    with exactly two edges to the agents before them (a reverse 0-extension
+    sequence when :func:`step_increment` is 2 at every step).  ``O(n + m)``.
+    None when nothing can be removed (then the core is the whole formation and
+    the certificate would be the global game itself).
+    """
+    n = formation.n
+    inc: list[list[int]] = [[] for _ in range(n)]
+    for k, e in enumerate(formation.edges):
+        inc[e.tail].append(k)
+        inc[e.head].append(k)
+    deg = [len(x) for x in inc]
+    alive = [True] * n
+    stack = [v for v in range(n) if deg[v] == 2]
+    removed: list[int] = []
+    remaining = n
+    while stack and remaining > 2:
+        v = stack.pop()
+        if not alive[v] or deg[v] != 2:
+            continue
+        alive[v] = False
+        remaining -= 1
+        removed.append(v)
+        for k in inc[v]:
+            e = formation.edges[k]
+            w = e.head if e.tail == v else e.tail
+            if alive[w]:
+                deg[w] -= 1
+                if deg[w] == 2:
+                    stack.append(w)
+    if not removed:
+        return None
+    return [[v for v in range(n) if alive[v]]] + [[v] for v in reversed(removed)]
 
 
 @dataclass(frozen=True)
@@ -416,8 +462,10 @@ def generic_rigidity(formation: Formation) -> GenericRigidity:
     When the spec gives a merge order made of single-agent steps with two
     edges each, :func:`merge_independent` certifies locally, in ``O(m)``, that
     every edge is independent (then ``rank = m`` and nothing is redundant, the
-    same answer as the game's); otherwise (no merge order, groups, redundant
-    edges) the global greedy pass of :class:`MixedPebbleGame` over the edges
+    same answer as the game's); without one, the same certificate is tried on
+    the order :func:`peel_order` finds in ``O(n + m)`` (a pebble game on its
+    core only); otherwise (groups, redundant edges, a certificate that fails)
+    the global greedy pass of :class:`MixedPebbleGame` over the edges
     in spec order [SW99]_; on pure formations this is Laman's count.  Edge direction does
     not matter for rigidity (it matters for persistence).  Cost ``O(n m)``
     worst case.  Measured once (Python 3.11): 0.016 s for a 1,000-agent
@@ -435,7 +483,9 @@ def generic_rigidity(formation: Formation) -> GenericRigidity:
     """
     cls = formation.formation_class
     req = required_rank(formation.n, cls)
-    if formation.merge is not None and merge_independent(formation):
+    if (formation.merge is not None and merge_independent(formation)) or order_independent(
+        formation, peel_order(formation)
+    ):
         # every edge independent (certified step by step): rank m, nothing redundant
         rank = formation.m
         independent = list(range(formation.m))

@@ -64,6 +64,9 @@ AMBIGUITY_RATIO = 2.0
 LSQ_STARTS = 16
 #: Residual evaluations per least-squares start (each with one analytic Jacobian).
 LSQ_MAX_NFEV = 200
+#: Above this many agents the least-squares fallback uses a sparse Jacobian and LSMR
+#: (``tr_solver="lsmr"``) instead of a dense one with its SVD at every iteration.
+LSQ_SPARSE_AGENTS = 100
 #: The starts are capped at ``max(2, LSQ_WORK // n)`` (16 up to 50 agents, 2 from 400):
 #: random starts of a large formation almost never reach a realization.
 LSQ_WORK = 800
@@ -401,8 +404,9 @@ def _enumerate(
     Children are visited nearest-to-sketch first, so the first leaf is the
     greedy nearest realization.  Returns (realizations, capped, first_failure,
     exhausted) where ``first_failure`` names an agent with no candidate on some
-    branch (index, its constraints, where the first is in the spec) and ``exhausted`` says the search stopped at ``budget`` placements
-    (default :func:`placement_budget`) with branches left: when no branch
+    branch (index, its constraints, where the first is in the spec) and
+    ``exhausted`` says the search stopped at ``budget`` placements (default
+    :func:`placement_budget`) with branches left: when no branch
     succeeds, the tree has up to ``2^n`` of them (every agent with two
     candidates, a conflict near the end), so proving that none does can take
     exponential time; ``capped`` is then True too (more realizations may exist).
@@ -568,11 +572,6 @@ def _dedupe(
 
 
 # ------------------------------------------------------------- least squares
-#: Above this many agents the least-squares fallback uses a sparse Jacobian and LSMR
-#: (``tr_solver="lsmr"``) instead of a dense one with its SVD at every iteration.
-LSQ_SPARSE_AGENTS = 100
-
-
 class _Residuals:
     """Constraint residuals of a configuration and their analytic Jacobian, vectorized.
 

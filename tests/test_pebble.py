@@ -293,3 +293,99 @@ def test_generic_rigidity_does_not_depend_on_edge_direction():
 def test_generic_rigidity_to_dict_is_plain():
     d = generic_rigidity(formation({"A": "distance", "B": "distance"}, ["A->B", "B->A"])).to_dict()
     assert d["redundant"] == [1] and d["rigid"] is True and d["formation_class"] == "distance-only"
+
+
+# ------------------------------------------ peeling certificate (no merge order)
+def _global_game(f):
+    from hetform.pebble import MixedPebbleGame
+
+    game = MixedPebbleGame(f.n)
+    ind = [k for k, e in enumerate(f.edges) if game.try_add(e.tail, e.head, e.kind)]
+    return game.rank, ind
+
+
+def _without_merge(f):
+    import dataclasses
+
+    return dataclasses.replace(f, merge=None, merge_loc=None)
+
+
+def _mutated(n, seed, how):
+    """A grown formation without its merge order, edited: extra edges, dropped edges, a
+    parallel copy of an edge, or a new agent with two parallel copies (rank +1 only)."""
+    from hetform.generate import grow
+
+    f = grow(n, seed=seed, certify=False)
+    rng = random.Random(seed)
+    ids = [a.id for a in f.agents]
+    agents = [(a.id, a.sensing, a.position) for a in f.agents]
+    edges = [(ids[e.tail], ids[e.head]) for e in f.edges]
+    if how == "extra":
+        for _ in range(3):
+            a, b = rng.sample(range(n), 2)
+            edges.append((ids[a], ids[b]))
+    elif how == "drop":
+        del edges[rng.randrange(len(edges))]
+    elif how == "copy":
+        edges.append(edges[rng.randrange(len(edges))])
+    elif how == "parallel-agent":
+        u = rng.randrange(n)
+        agents.append(("Z", "distance", (123.0, 45.0)))
+        edges += [("Z", ids[u]), ("Z", ids[u])]
+    return make_formation(agents, edges)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("how", ["none", "extra", "drop", "copy", "parallel-agent"])
+def test_generic_rigidity_without_merge_equals_the_global_game(seed, how):
+    # two independent methods: the peeling certificate (when it applies) and the global
+    # greedy pebble game over every edge
+    f = _mutated(30, seed, how)
+    assert f.merge is None
+    r = generic_rigidity(f)
+    rank, ind = _global_game(f)
+    assert r.rank == rank
+    assert r.rigid == (rank == r.required_rank)
+    if rank == f.m:
+        assert list(r.independent) == ind and r.redundant == ()
+
+
+def test_peel_order_is_a_build_order_and_certifies_a_grown_formation(monkeypatch):
+    from hetform.generate import grow
+    from hetform.pebble import order_independent, peel_order
+
+    f = _without_merge(grow(200, seed=4, certify=False))
+    order = peel_order(f)
+    assert order is not None and len(order[0]) == 2  # peeled down to a pair
+    assert sorted(v for g in order for v in g) == list(range(f.n))
+    placed = set(order[0])
+    for (v,) in order[1:]:
+        back = [e for e in f.edges if v in (e.tail, e.head) and ({e.tail, e.head} - {v}) <= placed]
+        assert len(back) == 2
+        placed.add(v)
+    assert order_independent(f, order)
+    # with the certificate, the global game is not run at all
+    import hetform.pebble as pebble_mod
+
+    calls = []
+    real = pebble_mod.MixedPebbleGame.try_add
+
+    def counting(self, *a):
+        calls.append(1)
+        return real(self, *a)
+
+    monkeypatch.setattr(pebble_mod.MixedPebbleGame, "try_add", counting)
+    r = generic_rigidity(f)
+    assert r.rigid and r.minimal and len(calls) <= 2  # the core pair's two edges only
+
+
+def test_peeling_stops_at_a_core_without_degree_two_agents():
+    from hetform.pebble import peel_order
+    from tests.catalogue import no_core_chain
+
+    f = no_core_chain(12, seed=0)
+    order = peel_order(f)
+    assert order is not None and sorted(order[0]) == [0, 1, 2, 3]  # the K4 core
+    assert generic_rigidity(f).rank == _global_game(f)[0]
+    k4 = no_core_chain(4)
+    assert peel_order(k4) is None  # every agent has three edges
