@@ -9,6 +9,7 @@ one file (schema in docs/spec.md, "Output").
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -638,11 +639,14 @@ def gains_formation(
     min_rate: float | None = None,
     maximize_rate: bool = False,
     per_edge: bool = False,
+    progress: Callable[[float, float], None] | None = None,
 ) -> GainsReport:
     """Check the formation, then synthesize gains along its merge order.
 
     The synthesis needs a realization, a rigid formation and a valid merge
     order; without them the report carries the check's findings only.
+    ``progress(done, total)`` is called per merge step
+    (:func:`hetform.synthesis.synthesize`).
     """
     rep = check_formation(formation, path=path, stability=False)  # synthesize analyses the gains
     shape, mer = rep.shape, rep.merge
@@ -668,6 +672,7 @@ def gains_formation(
         maximize_rate=maximize_rate,
         per_edge=per_edge,
         quoted=quoted,  # type: ignore[arg-type]
+        progress=progress,
     )
     findings.extend(res.findings)
     status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED

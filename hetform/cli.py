@@ -251,14 +251,17 @@ def gains(
     if not spec.is_file():
         _err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
         raise typer.Exit(EXIT_USAGE)
+    prog, cb = _progress_cb("gains")
     try:
-        g = gains_path(
-            spec,
-            gain_range=gain_range,
-            min_rate=min_rate,
-            maximize_rate=maximize,
-            per_edge=per_edge,
-        )
+        with prog:
+            g = gains_path(
+                spec,
+                gain_range=gain_range,
+                min_rate=min_rate,
+                maximize_rate=maximize,
+                per_edge=per_edge,
+                progress=cb,
+            )
     except OSError as exc:
         _err(f"{spec}: cannot read: {exc.strerror or exc}")
         raise typer.Exit(EXIT_USAGE) from None

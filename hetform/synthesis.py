@@ -1665,6 +1665,7 @@ def synthesize(
     quoted: dict[str, float] | None = None,
     margins: bool = True,
     use_structure: bool = True,
+    progress: Callable[[float, float], None] | None = None,
 ) -> GainsResult:
     """Per-step exact minimal gains, gains to use, certificates and final margins.
 
@@ -1689,6 +1690,9 @@ def synthesize(
         Assemble only the changed components from the incremental SCC structure
         (:class:`_Structure`; default).  False rebuilds every step's components from
         scratch (the generic path; for cross-checks).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each merge step and once more when
+        the final formation's certificate and margins are done (``total`` = steps + 1).
 
     Returns
     -------
@@ -1713,7 +1717,15 @@ def synthesize(
 
     struct = _Structure(formation)
     stx = struct if use_structure else None
+    total = len(merge.steps) + 1
+
+    def tick(done: int) -> None:
+        if progress is not None:
+            progress(float(done), float(total))
+
     for si, st in enumerate(merge.steps):
+        if si:
+            tick(si)
         placed = placed + list(st.agents)
         active = struct.add(st.agents)
         new = list(st.edges)
@@ -1919,6 +1931,7 @@ def synthesize(
             )
         )
 
+    tick(len(merge.steps))
     final: Stability | None = None
     spec_rate: float | None = None
     maxinfo: dict[str, object] | None = None
@@ -2016,6 +2029,7 @@ def synthesize(
                         "closed a cycle through it",
                     )
                 )
+    tick(total)
     return GainsResult(
         steps=tuple(steps),
         gains=tuple(gains),

@@ -1374,3 +1374,25 @@ def test_synthesize_fast_path_matches_the_generic_path(n, seed, second, gains):
             assert (x is None) == (y is None)
             if x is not None:
                 assert x == pytest.approx(y, rel=1e-6)
+
+
+def test_progress_is_reported_per_merge_step_then_for_the_final_formation():
+    f = grow(12, seed=2, certify=False)
+    calls: list[tuple[float, float]] = []
+    res = synthesize(
+        f, realize(f).positions, merge_order(f), progress=lambda d, t: calls.append((d, t))
+    )
+    steps = len(res.steps)
+    assert steps == len(merge_order(f).steps) == 11  # the core pair, then one agent per step
+    assert calls == [(float(i), float(steps + 1)) for i in range(1, steps + 2)]
+
+
+def test_gains_cli_output_has_no_progress_bar_when_piped():
+    # piped (CliRunner): no bar, the output is the report alone
+    from typer.testing import CliRunner
+
+    from hetform.cli import app
+
+    r = CliRunner().invoke(app, ["gains", "specs/six-agents.yaml"])
+    assert r.exit_code == 0
+    assert r.output.startswith("specs/six-agents.yaml: certified")
