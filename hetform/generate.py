@@ -30,7 +30,7 @@ one agent per C2 step, so O(n (s n)^3) overall for an interconnection share s.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -52,6 +52,7 @@ def grow(
     gains: float | None = None,
     certify: bool = True,
     c2_second: str = "coleader",
+    progress: Callable[[float, float], None] | None = None,
 ) -> Formation:
     """A random minimally persistent heterogeneous formation of ``n >= 2`` agents with its merge order.
 
@@ -78,6 +79,8 @@ def grow(
         Where an interconnecting agent's second neighbour is drawn from: the other
         co-leader (the paper's case), the sink component, or every agent (see the
         module docstring).
+    progress : callable, optional
+        Called as ``progress(placed, n)`` after each agent is placed.
 
     Examples
     --------
@@ -129,6 +132,8 @@ def grow(
             out[v] += 2
         if checker is not None:
             checker.add(pos[: v + 1], new, [v])
+        if progress is not None:
+            progress(float(v + 1), float(n))
     agents = [(ids[i], sensing[i], (float(pos[i, 0]), float(pos[i, 1]))) for i in range(n)]
     es = [(a, b, None, gains) for a, b in edges]
     merge = [[ids[0], ids[1]]] + [[ids[i]] for i in range(2, n)]

@@ -86,3 +86,10 @@ def test_cli_generate_no_certify_is_marked(tmp_path):
     f = grow(12, seed=3, gains=1.0, certify=False)
     g = load_spec_text(text).formation
     assert g is not None and np.allclose(g.sketch(), f.sketch(), rtol=1e-11, atol=1e-9)
+
+
+def test_progress_counts_the_placed_agents_and_changes_nothing():
+    calls: list[tuple[float, float]] = []
+    f = grow(15, seed=4, progress=lambda d, t: calls.append((d, t)))
+    assert calls == [(float(v), 15.0) for v in range(3, 16)]  # after the core pair
+    assert formation_yaml(f) == formation_yaml(grow(15, seed=4))
