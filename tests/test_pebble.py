@@ -389,3 +389,31 @@ def test_peeling_stops_at_a_core_without_degree_two_agents():
     assert generic_rigidity(f).rank == _global_game(f)[0]
     k4 = no_core_chain(4)
     assert peel_order(k4) is None  # every agent has three edges
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.integers(3, 8).flatmap(
+        lambda n: st.tuples(
+            st.lists(st.sampled_from(["distance", "bearing"]), min_size=n, max_size=n),
+            st.lists(
+                st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)).filter(
+                    lambda e: e[0] != e[1]
+                ),
+                min_size=n,
+                max_size=3 * n,
+            ),
+        )
+    )
+)
+def test_peeling_certificate_agrees_with_the_global_game_hypothesis(case):
+    # random small multigraphs (parallel edges, agents of degree 2, 3, ...): the rank that
+    # generic_rigidity reports (certificate when it applies) is the global game's
+    sensing, pairs = case
+    agents = [(f"A{i}", s, (float(i), float(i * i % 5))) for i, s in enumerate(sensing)]
+    f = make_formation(agents, [(f"A{a}", f"A{b}") for a, b in pairs])
+    r = generic_rigidity(f)
+    rank, ind = _global_game(f)
+    assert r.rank == rank
+    if rank == f.m:
+        assert list(r.independent) == ind
