@@ -120,6 +120,9 @@ TANGENT_RTOL = 1e-6
 #: spectrum itself is as reliable as ``eigvals``'; crossings that the inexact ``G`` then
 #: misplaces fail their residual and are refined on the exact spectral abscissa.
 FAST_COND_LIMIT = 1e13
+#: Above that limit, the crossings from a complex Schur form (:class:`_PencilSchur`)
+#: instead of the full level-set grid (False: the grid, as before; for cross-checks).
+SCHUR_PENCIL = True
 #: Half-width (relative) of the bracket in which such a crossing is refined.
 POLISH_BRACKET = 1e-2
 #: The rank-1 margin test reuses a block's eigendecomposition for another edge of the
@@ -641,6 +644,7 @@ class _System:
         self.agents = agents
         self.pencil: _PencilEig | None = None  # set by :meth:`fast_level_set`
         self.used_crossings = False  # an interval set came from :func:`_eig_level_set`
+        self.used_schur = False  # ... with the Schur form (:class:`_PencilSchur`)
         self.used_scaling = False  # an interval set came from :meth:`scale_invariant`
         self._st: _Structure | None = None  # blocks indexed by agent (the structure's path)
         if structure is not None and self._init_fast(
@@ -1013,17 +1017,21 @@ class _System:
             k = math.sqrt(lo * hi)
         key = frozenset(b.agents)
         if self.pencil is None or self.pencil.k != k:
-            if self.skip_eig(key):
-                return None
             ill: list[bool] = []
-            self.pencil = _PencilEig.make(b.A0, b.A1, k, FAST_COND_LIMIT, ill)
-            if ill:
-                self.mark_ill(key)
+            pe = None
+            if not self.skip_eig(key):
+                pe = _PencilEig.make(b.A0, b.A1, k, FAST_COND_LIMIT, ill)
+                if ill:
+                    self.mark_ill(key)
+            if pe is None and (ill or self.skip_eig(key)) and SCHUR_PENCIL:
+                pe = _PencilSchur.make_schur(b.A0, b.A1, k)
+            self.pencil = pe
         if self.pencil is None:
             return None
         out = _eig_level_set(self.pencil, self.alpha_const, r, lo, hi)
         if out is not None and r == 0.0:
             self.used_crossings = True
+            self.used_schur = isinstance(self.pencil, _PencilSchur)
         return out
 
     def scale_invariant(self) -> bool | None:
@@ -1108,6 +1116,26 @@ def _level_set(
     )
 
 
+def _low_rank(A1: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``A1 = U W`` with ``U`` orthonormal (N x q, q = 1 or 2), or None (rank 0 or above 2).
+
+    The range from ``A1`` times a seeded random N x 4 matrix (its SVD, relative
+    threshold 1e-10), re-checked: ``|A1 - U W|_max <= 1e-9 |A1|_max``.
+    """
+    n = A1.shape[0]
+    rng = np.random.default_rng(0)
+    Y = A1 @ rng.normal(size=(n, 4))
+    uy, sy, _ = np.linalg.svd(Y, full_matrices=False)
+    q = int(np.sum(sy > 1e-10 * max(sy[0], 1e-300)))
+    if q == 0 or q > 2:
+        return None
+    U = uy[:, :q]
+    W = U.T @ A1
+    if np.abs(A1 - U @ W).max() > 1e-9 * np.abs(A1).max():
+        return None
+    return U, W
+
+
 def _lu_if_conditioned(V: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray] | None:
     """LU factors of ``V`` if its 1-norm condition number (LAPACK estimate) is at most ``limit``.
 
@@ -1155,17 +1183,10 @@ class _PencilEig:
     ) -> _PencilEig | None:
         """The decomposition at ``k_r``, or None; ``ill`` gets True appended when the
         reason is the eigenvectors' condition number (above ``cond_limit``)."""
-        n = A0.shape[0]
-        rng = np.random.default_rng(0)
-        Y = A1 @ rng.normal(size=(n, 4))
-        uy, sy, _ = np.linalg.svd(Y, full_matrices=False)
-        q = int(np.sum(sy > 1e-10 * max(sy[0], 1e-300)))
-        if q == 0 or q > 2:
+        split = _low_rank(A1)
+        if split is None:
             return None
-        U = uy[:, :q]
-        W = U.T @ A1
-        if np.abs(A1 - U @ W).max() > 1e-9 * np.abs(A1).max():
-            return None
+        U, W = split
         lam, V = np.linalg.eig(A0 + k_r * A1)
         lu = _lu_if_conditioned(V, cond_limit)
         if lu is None:
@@ -1189,6 +1210,10 @@ class _PencilEig:
         """``G'(s) = -L diag(1 / (s - lam)^2) R``."""
         inv2 = 1.0 / (s - self.lam) ** 2
         return -np.einsum("an,n,nb->ab", self.L, inv2, self.R)
+
+    def resolvent_u(self, s: complex, c: np.ndarray) -> np.ndarray:
+        """``(s I - A(k_r))^-1 U c = V diag(1 / (s - lam)) R c``."""
+        return self.V @ ((self.R @ c) / (s - self.lam))
 
     def crossings(self, r: float, lo: float, hi: float) -> list[tuple[float, float]]:
         """Pairs ``(k, w)`` in ``lo < k < hi`` where ``A(k)`` has the eigenvalue ``-r + i w``, ``w >= 0``.
@@ -1321,11 +1346,76 @@ class _PencilEig:
             c = np.linalg.svd(M)[2][-1].conj()
         den = d * np.trace(adj @ self.dG(s))
         dsdk = complex(-np.trace(adj @ g) / den) if den != 0 else complex(math.nan)
-        x = self.V @ ((self.R @ c) / (s - self.lam))
+        x = self.resolvent_u(s, c)
         A = self.A0 + k * self.A1
         res = A @ x - s * x
         scale = float(np.abs(A).max()) * A.shape[0] * float(np.linalg.norm(x))
         return dsdk, float(np.linalg.norm(res) / scale) if scale > 0 else math.inf
+
+
+class _PencilSchur(_PencilEig):
+    """:class:`_PencilEig`'s interface from a complex Schur form ``A(k_r) = Z T Z^H``.
+
+    For a block whose eigenvectors are too ill-conditioned for the modal form
+    (above :data:`FAST_COND_LIMIT`; docs/theory.md 15.7): ``Z`` is unitary, so
+    ``G(s) = C (s I - T)^-1 B`` (``C = W Z``, ``B = Z^H U``) is as accurate as a
+    backward-stable solve with ``s I - A(k_r)``, at O(N^2) per frequency (a batched
+    back substitution over the frequency grid) instead of O(N).  ``lam`` is the
+    diagonal of ``T``; there are no eigenvectors (``V`` is None), so
+    :meth:`first_order_at_zero` defers to the SVD test and the certificate at
+    ``k_r`` is the Lyapunov one.
+    """
+
+    __slots__ = ("T", "Z", "B", "C")
+    T: np.ndarray
+    Z: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+
+    @staticmethod
+    def make_schur(A0: np.ndarray, A1: np.ndarray, k_r: float) -> _PencilSchur | None:
+        """The Schur form at ``k_r``, or None when ``rank A1`` is not 1 or 2."""
+        split = _low_rank(A1)
+        if split is None:
+            return None
+        U, W = split
+        T, Z = scipy.linalg.schur(A0 + k_r * A1, output="complex")
+        if not (np.isfinite(T).all() and np.isfinite(Z).all()):
+            return None
+        pe = _PencilSchur(A0, A1, k_r, np.diag(T).copy(), None, None, U, W, None, None)
+        pe.T, pe.Z = T, Z
+        pe.B = Z.conj().T @ U  # N x q
+        pe.C = W @ Z  # q x N
+        return pe
+
+    def _solve(self, s: complex, rhs: np.ndarray) -> np.ndarray:
+        M = -self.T
+        M[np.diag_indices_from(M)] += s
+        return scipy.linalg.solve_triangular(M, rhs, check_finite=False)
+
+    def G(self, s: np.ndarray) -> np.ndarray:
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        if len(s) <= 8:
+            return np.stack([self.C @ self._solve(complex(x), self.B) for x in s])
+        T, B = self.T, self.B
+        n = T.shape[0]
+        d = np.diag(T)
+        X = np.empty((n, len(s), self.q), dtype=complex)  # row i: x_i at every frequency
+        for i in range(n - 1, -1, -1):
+            # (s - T_ii) x_i - sum_{j > i} T_ij x_j = b_i
+            acc = B[i][None, :] + np.tensordot(T[i, i + 1 :], X[i + 1 :], axes=(0, 0))
+            X[i] = acc / (s - d[i])[:, None]
+        return np.einsum("an,nwb->wab", self.C, X)
+
+    def dG(self, s: complex) -> np.ndarray:
+        """``G'(s) = -C (s I - T)^-2 B``."""
+        return -self.C @ self._solve(s, self._solve(s, self.B))
+
+    def resolvent_u(self, s: complex, c: np.ndarray) -> np.ndarray:
+        return self.Z @ self._solve(s, self.B @ c)
+
+    def first_order_at_zero(self) -> bool | None:
+        return None
 
 
 def _polish_crossing(pe: _PencilEig, k: float, r: float) -> tuple[float, bool] | None:
@@ -1378,8 +1468,12 @@ def _eig_level_set(
     change gives the direction.  Returns None (the caller uses :func:`level_set`) on a
     tangency (``|Re ds/dk|`` below :data:`TANGENT_RTOL` of ``|ds/dk|``), a crossing
     that neither passes the residual nor brackets a root, a crossing at ``k_r``, or
-    a negative count.  ``const`` is the spectral abscissa of the gain-independent
-    blocks (stable set empty unless ``const < -r``).
+    a negative count.  With a Schur form (:class:`_PencilSchur`) the classification is
+    re-checked by dense eigenvalues (with the margin of :func:`_eps`) at ``lo``, ``hi``
+    and every segment's log-midpoint, and a disagreement returns None too (a crossing
+    the sweep missed, or an end set by the margin rather than by an eigenvalue
+    crossing).  ``const`` is the spectral abscissa of the gain-independent blocks
+    (stable set empty unless ``const < -r``).
     """
     if not const + r < 0:
         return ()
@@ -1427,6 +1521,21 @@ def _eig_level_set(
     stable[i_ref] = n_ref == 0 and alpha_r + r + _eps(A_r) < 0
     if n_ref == 0 and not stable[i_ref]:
         return None  # on the threshold at k_r: let the level set decide
+    if isinstance(pe, _PencilSchur):
+        # the frequency sweep of an ill-conditioned block is re-checked: the classification
+        # (with the stability margin of _eps, as the level set classifies) at both ends of
+        # the range and every segment's log-midpoint, by dense eigenvalues
+        bounds = [lo, *ks, hi]
+        pts: list[tuple[float, int | None]] = [(lo, None), (hi, None)]
+        pts += [(math.sqrt(bounds[i] * bounds[i + 1]), i) for i in range(len(stable))]
+        for x, seg in pts:
+            if seg is None:
+                if any(abs(x - k) <= 1e-6 * k for k in ks):
+                    continue  # on a crossing: either side's classification
+                seg = sum(1 for k in ks if k < x)
+            A = pe.A0 + x * pe.A1
+            if (max(_alpha(A), const) + r + _eps(A) < 0) != stable[seg]:
+                return None
     ends = [None, *ks, None]
     out: list[Interval] = []
     i = 0
@@ -1921,7 +2030,7 @@ def synthesize(
                 spectral_abscissa=a_chosen,
                 certified=bool(certified),
                 block_size=sysm.size,
-                method="crossings"
+                method=("crossings-schur" if sysm.used_schur else "crossings")
                 if sysm.used_crossings
                 else ("scale-invariant" if sysm.used_scaling else "level-set"),
                 min_rate_gain=kmr,

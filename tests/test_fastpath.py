@@ -316,3 +316,62 @@ def test_gains_json_reports_block_size_and_method(tmp_path):
     assert all(
         s["interval_method"] != "crossings" for s in steps if s["block_size"] <= syn.FAST_BLOCK
     )
+
+
+# ------------------------------------------------ Schur form (ill-conditioned blocks)
+def test_schur_pencil_transfer_function_matches_modal_and_direct_solves():
+    # three evaluations of G(s) = W (s I - A(k_r))^-1 U on a well-conditioned block: the
+    # Schur form's batched back substitution (many frequencies) and its single solves,
+    # the modal form's sum over eigenvalues, and a dense solve of the full system
+    rng = np.random.default_rng(3)
+    n = 40
+    A0 = rng.normal(size=(n, n)) / math.sqrt(n) - 2.0 * np.eye(n)
+    A1 = np.zeros((n, n))
+    A1[:2] = rng.normal(size=(2, n))
+    k_r = 0.7
+    modal = syn._PencilEig.make(A0, A1, k_r)
+    schur = syn._PencilSchur.make_schur(A0, A1, k_r)
+    assert modal is not None and schur is not None and schur.q == modal.q == 2
+    s = -0.1 + 1j * np.geomspace(1e-3, 1e2, 50)
+    gs, gm = schur.G(s), modal.G(s)
+    A = A0 + k_r * A1
+    direct = np.stack([schur.W @ np.linalg.solve(x * np.eye(n) - A, schur.U) for x in s])
+    np.testing.assert_allclose(gs, direct, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(gm, direct, rtol=1e-8, atol=1e-11)
+    np.testing.assert_allclose(schur.G(s[:3]), direct[:3], rtol=1e-9, atol=1e-12)  # single solves
+    np.testing.assert_allclose(schur.dG(s[7]), modal.dG(s[7]), rtol=1e-7, atol=1e-10)
+    c = np.array([1.0, -0.5j])
+    x = schur.resolvent_u(s[5], c)
+    np.testing.assert_allclose((s[5] * np.eye(n) - A) @ x, schur.U @ c, atol=1e-10)
+    assert sorted(np.round(schur.lam, 8), key=lambda z: (z.real, z.imag)) == sorted(
+        np.round(modal.lam, 8), key=lambda z: (z.real, z.imag)
+    )
+    # the crossings, found from either form, are the same gains
+    ks = sorted(k for k, _ in schur.crossings(0.0, 1e-3, 1e3))
+    km = sorted(k for k, _ in modal.crossings(0.0, 1e-3, 1e3))
+    assert len(ks) == len(km)
+    np.testing.assert_allclose(ks, km, rtol=1e-8)
+
+
+@pytest.mark.slow
+def test_synthesis_schur_path_matches_dense(monkeypatch):
+    # every eigendecomposition treated as ill-conditioned (limit 1): the big sinks' steps take
+    # the Schur form's crossings; every step's status, intervals, gain and certificate are
+    # the dense level set's (the grid with Brent's method on the spectral abscissa)
+    f = grow(80, seed=4, interconnection_share=0.6)
+    p = f.sketch()
+    mo = merge_order(f)
+    monkeypatch.setattr(syn, "FAST_COND_LIMIT", 1.0)
+    monkeypatch.setattr(syn, "FAST_BLOCK", 40)  # smaller sinks take the path too (faster test)
+    schur = syn.synthesize(f, p, mo, margins=False)
+    big = [s for s in schur.steps if s.block_size > syn.FAST_BLOCK]
+    assert sum(s.method == "crossings-schur" for s in big) >= 10
+    assert not any(s.method == "crossings" for s in schur.steps)
+    monkeypatch.setattr(syn, "SCHUR_PENCIL", False)
+    grid = syn.synthesize(f, p, mo, margins=False)
+    assert not any(s.method.startswith("crossings") for s in grid.steps)
+    assert_same_steps(schur.steps, grid.steps)
+    for a, b in zip(schur.steps, grid.steps, strict=True):
+        if a.spectral_abscissa is not None:
+            assert a.spectral_abscissa == pytest.approx(b.spectral_abscissa, rel=1e-6, abs=1e-12)
+    assert schur.final is not None and schur.final.certified == grid.final.certified
