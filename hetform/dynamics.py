@@ -851,6 +851,7 @@ def lyapunov_certificate(
     lyap_rtol: float = LYAP_RTOL,
     residual_rtol: float = RESIDUAL_RTOL,
     symmetry_rtol: float = SYMMETRY_RTOL,
+    schur: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Certificate:
     """Solve ``A_s^T P + P A_s = -Q`` (``A_s = A + shift I``, ``Q = I`` by default) and re-check it.
 
@@ -866,6 +867,12 @@ def lyapunov_certificate(
         Symmetric positive definite right-hand side (default identity).
     pd_rtol, lyap_rtol, residual_rtol, symmetry_rtol : float
         Re-check tolerances (:func:`check_certificate`).
+    schur : (T, Z), optional
+        A real Schur form ``A = Z T Z^T`` that the caller already has (``Z``
+        orthogonal, ``T`` quasi-triangular; of ``A`` to within rounding): the
+        equation is then solved on it, ``T_s^T Y + Y T_s = -Z^T Q Z`` by LAPACK
+        ``dtrsyl`` and ``P = Z Y Z^T``, without the solver's own Schur decomposition
+        (the dominant O(k^3) cost).  The re-check is the same, against ``A`` itself.
 
     Returns
     -------
@@ -903,11 +910,20 @@ def lyapunov_certificate(
         symmetry_rtol=symmetry_rtol,
     )
     solver_error = None
+    if schur is not None:
+        method = "LAPACK dtrsyl on the given real Schur form of A" + (
+            f" (shift {shift:g}, right-hand side -Q)" if shift or Q is not None else ""
+        )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             with np.errstate(all="ignore"):
-                X = scipy.linalg.solve_continuous_lyapunov(As.T, -Qm) if k else np.zeros((0, 0))
+                if not k:
+                    X = np.zeros((0, 0))
+                elif schur is not None:
+                    X = _lyapunov_on_schur(schur, shift, Qm)
+                else:
+                    X = scipy.linalg.solve_continuous_lyapunov(As.T, -Qm)
         except (np.linalg.LinAlgError, ValueError, scipy.linalg.LinAlgError) as exc:
             X = np.full((k, k), np.nan)
             solver_error = f"Lyapunov solver failed: {exc}"
@@ -937,6 +953,24 @@ def lyapunov_certificate(
         L = A.T @ P + P @ A
         margin = -0.5 * float(scipy.linalg.eigh(0.5 * (L + L.T), P, eigvals_only=True)[-1])
     return Certificate(P, chk.min_eig_P, chk.max_eig_lyap, margin, method, float(shift), chk)
+
+
+def _lyapunov_on_schur(
+    schur: tuple[np.ndarray, np.ndarray], shift: float, Q: np.ndarray
+) -> np.ndarray:
+    """``X`` with ``A_s^T X + X A_s = -Q`` from a real Schur form ``A = Z T Z^T`` (Bartels-Stewart)."""
+    T, Z = (np.asarray(m, dtype=float) for m in schur)
+    k = T.shape[0]
+    if T.shape != (k, k) or Z.shape != (k, k) or Q.shape != (k, k):
+        raise ValueError(f"Schur form of shape {T.shape}, {Z.shape} for a {Q.shape} equation")
+    Ts = T + shift * np.eye(k)
+    (trsyl,) = scipy.linalg.get_lapack_funcs(("trsyl",), (Ts,))
+    Y, scale, info = trsyl(Ts, Ts, -(Z.T @ Q @ Z), trana="T", tranb="N", isgn=1)
+    if info < 0:
+        raise ValueError(f"dtrsyl: illegal argument {-info}")
+    # info = 1: eigenvalues of T_s and -T_s close (A_s near marginal): perturbed solution,
+    # left to the re-check like the solver's warning
+    return Z @ (Y / scale) @ Z.T
 
 
 def eigenvector_certificate(

@@ -123,6 +123,8 @@ FAST_COND_LIMIT = 1e13
 #: Above that limit, the crossings from a complex Schur form (:class:`_PencilSchur`)
 #: instead of the full level-set grid (False: the grid, as before; for cross-checks).
 SCHUR_PENCIL = True
+#: Rows per leaf of the recursive shifted back substitution (:func:`_shifted_back_substitution`).
+SHIFTED_SOLVE_LEAF = 32
 #: Half-width (relative) of the bracket in which such a crossing is refined.
 POLISH_BRACKET = 1e-2
 #: The rank-1 margin test reuses a block's eigendecomposition for another edge of the
@@ -881,15 +883,19 @@ class _System:
         matrix, reused instead of a new one.  A block of more than :data:`FAST_BLOCK`
         coordinates is certified from its eigenvectors
         (:func:`hetform.dynamics.eigenvector_certificate`, re-checked) before the
-        Lyapunov solver is tried.
+        Lyapunov solver is tried; with a Schur-form hint (:class:`_PencilSchur`) the
+        Lyapunov equation is solved on that form first.
         """
         lam = V = None
+        schur = None
         if eig_hint is not None and A0.size:
             Ah = eig_hint.matrix
             if Ah.shape == A0.shape and np.abs(Ah - A0).max() <= RANK1_REUSE_RTOL * max(
                 float(np.abs(A0).max()), 1e-300
             ):
                 lam, V = eig_hint.lam, eig_hint.V
+                if isinstance(eig_hint, _PencilSchur):
+                    schur = eig_hint.real_schur
         if (
             lam is None
             and certify
@@ -905,6 +911,8 @@ class _System:
             valid = False
             if V is not None and lam is not None:
                 valid = eigenvector_certificate(A0, lam, V).valid
+            if not valid and schur is not None:  # the pencil's Schur form: no second one
+                valid = bool(lyapunov_certificate(A0, schur=schur).valid)
             ok = valid or bool(lyapunov_certificate(A0).valid)
         if cache is not None:
             cache[key] = (a, ok)
@@ -939,9 +947,11 @@ class _System:
 
         def both(k: float) -> tuple[float, float]:
             worst = exact = self.alpha_const + r
+            pe = self.pencil
             for b in self.blocks:
                 A = b.A0 + k * b.A1
-                a = _alpha(A) + r
+                mine = pe is not None and pe.A0 is b.A0 and pe.A1 is b.A1
+                a = (pe.alpha(k) if mine else _alpha(A)) + r  # type: ignore[union-attr]
                 exact = max(exact, a)
                 worst = max(worst, a + _eps(A))
             return worst, exact
@@ -1166,12 +1176,22 @@ class _PencilEig:
     does not apply (rank above 2, ill-conditioned eigenvectors).
     """
 
-    __slots__ = ("A0", "A1", "k", "lam", "V", "lu", "U", "W", "L", "R", "q")
+    __slots__ = ("A0", "A1", "k", "lam", "V", "lu", "U", "W", "L", "R", "q", "_sweeps", "_alphas")
 
     def __init__(self, A0, A1, k, lam, V, lu, U, W, L, R):  # type: ignore[no-untyped-def]
         self.A0, self.A1, self.k = A0, A1, k
         self.lam, self.V, self.lu, self.U, self.W, self.L, self.R = lam, V, lu, U, W, L, R
         self.q = U.shape[1]
+        self._sweeps: dict[float, list[tuple[float, float]]] = {}  # r -> every crossing, k > 0
+        self._alphas: dict[float, float] = {}  # k -> alpha(A0 + k A1)
+
+    def alpha(self, k: float) -> float:
+        """``alpha(A0 + k A1)`` (dense eigenvalues), remembered per gain: the re-checks of
+        :func:`_eig_level_set` and the margins of :func:`_stable_below` ask for some twice."""
+        a = self._alphas.get(k)
+        if a is None:
+            a = self._alphas[k] = _alpha(self.A0 + k * self.A1)
+        return a
 
     @staticmethod
     def make(
@@ -1222,8 +1242,15 @@ class _PencilEig:
         for q = 2, with ``t = tr G`` and ``D = det G``, ``d = Im t / Im D`` and
         ``1 - d Re t + d^2 Re D = 0``.  The roots in ``w`` are bracketed on a log grid of
         2,000 frequencies over ten decades and refined by Brent's method; ``w = 0`` is
-        solved directly.
+        solved directly.  The sweep does not depend on ``lo`` and ``hi``: it is done once
+        per margin ``r`` and its crossings at every ``k > 0`` kept, so that the test below
+        the range (:func:`_stable_below`) reuses it.
         """
+        if r not in self._sweeps:
+            self._sweeps[r] = [(k, w) for k, w in self._sweep(r) if k > 0]
+        return [(k, w) for k, w in self._sweeps[r] if lo < k < hi]
+
+    def _sweep(self, r: float) -> list[tuple[float, float]]:
         q, k_r = self.q, self.k
 
         def Gw(w: float) -> np.ndarray:
@@ -1277,15 +1304,16 @@ class _PencilEig:
                     g = Gw(w)
                     if abs(np.linalg.det(np.eye(q) - d * g)) < 1e-6:  # a root, not a pole of F
                         out.append((k_r + d, w))
-        return [(k, w) for k, w in out if lo < k < hi]
+        return out
 
     def first_order_at_zero(self) -> bool | None:
         """:meth:`_System.stable_as_k_to_zero` for this block, with the null spaces from the decomposition.
 
         ``A0 = A(k_r) - k_r U W``: ``A0 x = 0`` iff ``x = k_r A(k_r)^-1 U c`` with
         ``(I + k_r G(0)) c = 0``, so when ``I + k_r G(0) = 0`` (tested) the null spaces
-        have dimension ``q`` and are spanned by ``X = A(k_r)^-1 U = V diag(1/lam) R``
-        and ``Y^T = W A(k_r)^-1 = L diag(1/lam) V^-1``: O(N^2) instead of an SVD.  Both
+        have dimension ``q`` and are spanned by ``X = A(k_r)^-1 U`` and ``Y^T = W A(k_r)^-1``
+        (:meth:`_inverse_products`: ``V diag(1/lam) R`` and ``L diag(1/lam) V^-1`` from the
+        modal form, triangular solves from the Schur form): O(N^2) instead of an SVD.  Both
         are re-checked by their residuals, and ``q`` against the count of zero
         eigenvalues of ``A0`` (one ``eigvals``, which also gives the nonzero spectrum
         that must be stable).  None when a check fails (the caller then uses the SVD).
@@ -1298,8 +1326,7 @@ class _PencilEig:
         G0 = self.G(np.zeros(1, dtype=complex))[0]
         if float(np.abs(np.eye(q) + self.k * G0).max()) > 1e-8:
             return None
-        X = self.V @ (self.R / self.lam[:, None])  # N x q
-        Yt = scipy.linalg.lu_solve(self.lu, (self.L / self.lam[None, :]).T, trans=1).T  # q x N
+        X, Yt = self._inverse_products()
         xn, yn = float(np.abs(X).max()), float(np.abs(Yt).max())
         if not (xn > 0 and yn > 0):
             return None
@@ -1323,6 +1350,12 @@ class _PencilEig:
         if np.any(lam1 >= -1e-9 * scale):
             return None
         return True
+
+    def _inverse_products(self) -> tuple[np.ndarray, np.ndarray]:
+        """``A(k_r)^-1 U`` (N x q) and ``W A(k_r)^-1`` (q x N), from the modal form."""
+        X = self.V @ (self.R / self.lam[:, None])
+        Yt = scipy.linalg.lu_solve(self.lu, (self.L / self.lam[None, :]).T, trans=1).T
+        return X, Yt
 
     def crossing_evidence(self, k: float, w: float, r: float) -> tuple[complex, float]:
         """``ds/dk`` of the eigenvalue crossing at ``(k, s = -r + i w)``, and its eigenpair residual.
@@ -1353,6 +1386,40 @@ class _PencilEig:
         return dsdk, float(np.linalg.norm(res) / scale) if scale > 0 else math.inf
 
 
+def _shifted_back_substitution(T: np.ndarray, B: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``X[:, f, :] = (s_f I - T)^-1 B`` for upper triangular ``T`` (N x N) and every shift ``s_f``.
+
+    Recursive block back substitution: the rows split in halves, the lower half
+    solved first, its contribution to the upper half added by one matrix product
+    over all shifts at once (BLAS level 3), down to blocks of
+    :data:`SHIFTED_SOLVE_LEAF` rows solved row by row (vectorized over the shifts).
+    The same operations as one substitution per shift, reordered: O(N^2) per shift,
+    about 3x faster than a row-by-row sweep at N = 600 and 2,000 shifts.
+    """
+    n, q = B.shape
+    F = len(s)
+    X = np.empty((n, F, q), dtype=complex)
+    X[:] = B[:, None, :]
+    Xf = X.reshape(n, F * q)
+    inv = 1.0 / (s[None, :] - np.diag(T)[:, None])  # N x F
+
+    def solve(a: int, b: int) -> None:
+        if b - a <= SHIFTED_SOLVE_LEAF:
+            for i in range(b - 1, a - 1, -1):
+                if i + 1 < b:
+                    X[i] += np.tensordot(T[i, i + 1 : b], X[i + 1 : b], axes=(0, 0))
+                X[i] *= inv[i][:, None]
+            return
+        m = (a + b) // 2
+        solve(m, b)
+        Xf[a:m] += T[a:m, m:b] @ Xf[m:b]
+        solve(a, m)
+
+    if n:
+        solve(0, n)
+    return X
+
+
 class _PencilSchur(_PencilEig):
     """:class:`_PencilEig`'s interface from a complex Schur form ``A(k_r) = Z T Z^H``.
 
@@ -1361,29 +1428,39 @@ class _PencilSchur(_PencilEig):
     ``G(s) = C (s I - T)^-1 B`` (``C = W Z``, ``B = Z^H U``) is as accurate as a
     backward-stable solve with ``s I - A(k_r)``, at O(N^2) per frequency (a batched
     back substitution over the frequency grid) instead of O(N).  ``lam`` is the
-    diagonal of ``T``; there are no eigenvectors (``V`` is None), so
-    :meth:`first_order_at_zero` defers to the SVD test and the certificate at
-    ``k_r`` is the Lyapunov one.
+    diagonal of ``T``; there are no eigenvectors (``V`` is None): the null spaces of
+    :meth:`first_order_at_zero` come from triangular solves, and the certificate at
+    ``k_r`` is the Lyapunov one, solved on the real Schur form (:attr:`real_schur`).
     """
 
-    __slots__ = ("T", "Z", "B", "C")
+    __slots__ = ("T", "Z", "B", "C", "real_schur")
     T: np.ndarray
     Z: np.ndarray
     B: np.ndarray
     C: np.ndarray
+    real_schur: tuple[np.ndarray, np.ndarray]
 
     @staticmethod
     def make_schur(A0: np.ndarray, A1: np.ndarray, k_r: float) -> _PencilSchur | None:
-        """The Schur form at ``k_r``, or None when ``rank A1`` is not 1 or 2."""
+        """The Schur form at ``k_r``, or None when ``rank A1`` is not 1 or 2.
+
+        The real Schur form (LAPACK ``dgees``, about 2.4x faster than the complex one
+        at 600 coordinates) is kept in :attr:`real_schur` for the certificate at
+        ``k_r`` (:func:`hetform.dynamics.lyapunov_certificate` with ``schur=``), and
+        turned into the complex one by ``scipy.linalg.rsf2csf`` (unitary rotations of
+        the 2 x 2 blocks, O(N^2) each).
+        """
         split = _low_rank(A1)
         if split is None:
             return None
         U, W = split
-        T, Z = scipy.linalg.schur(A0 + k_r * A1, output="complex")
-        if not (np.isfinite(T).all() and np.isfinite(Z).all()):
+        Tr, Zr = scipy.linalg.schur(A0 + k_r * A1, output="real")
+        if not (np.isfinite(Tr).all() and np.isfinite(Zr).all()):
             return None
+        T, Z = scipy.linalg.rsf2csf(Tr, Zr, check_finite=False)
         pe = _PencilSchur(A0, A1, k_r, np.diag(T).copy(), None, None, U, W, None, None)
         pe.T, pe.Z = T, Z
+        pe.real_schur = (Tr, Zr)
         pe.B = Z.conj().T @ U  # N x q
         pe.C = W @ Z  # q x N
         return pe
@@ -1397,14 +1474,7 @@ class _PencilSchur(_PencilEig):
         s = np.atleast_1d(np.asarray(s, dtype=complex))
         if len(s) <= 8:
             return np.stack([self.C @ self._solve(complex(x), self.B) for x in s])
-        T, B = self.T, self.B
-        n = T.shape[0]
-        d = np.diag(T)
-        X = np.empty((n, len(s), self.q), dtype=complex)  # row i: x_i at every frequency
-        for i in range(n - 1, -1, -1):
-            # (s - T_ii) x_i - sum_{j > i} T_ij x_j = b_i
-            acc = B[i][None, :] + np.tensordot(T[i, i + 1 :], X[i + 1 :], axes=(0, 0))
-            X[i] = acc / (s - d[i])[:, None]
+        X = _shifted_back_substitution(self.T, self.B, s)
         return np.einsum("an,nwb->wab", self.C, X)
 
     def dG(self, s: complex) -> np.ndarray:
@@ -1414,8 +1484,11 @@ class _PencilSchur(_PencilEig):
     def resolvent_u(self, s: complex, c: np.ndarray) -> np.ndarray:
         return self.Z @ self._solve(s, self.B @ c)
 
-    def first_order_at_zero(self) -> bool | None:
-        return None
+    def _inverse_products(self) -> tuple[np.ndarray, np.ndarray]:
+        """``A(k_r)^-1 U = Z T^-1 B`` and ``W A(k_r)^-1 = C T^-1 Z^H`` (triangular solves)."""
+        X = self.Z @ scipy.linalg.solve_triangular(self.T, self.B, check_finite=False)
+        Y1 = scipy.linalg.solve_triangular(self.T, self.C.conj().T, trans=2, check_finite=False)
+        return X, Y1.conj().T @ self.Z.conj().T
 
 
 def _polish_crossing(pe: _PencilEig, k: float, r: float) -> tuple[float, bool] | None:
@@ -1425,11 +1498,11 @@ def _polish_crossing(pe: _PencilEig, k: float, r: float) -> tuple[float, bool] |
     ``k`` grows), or None when it does not change sign over the bracket.
     """
     lo_k, hi_k = k * (1 - POLISH_BRACKET), k * (1 + POLISH_BRACKET)
-    a = _alpha(pe.A0 + lo_k * pe.A1) + r
-    b = _alpha(pe.A0 + hi_k * pe.A1) + r
+    a = pe.alpha(lo_k) + r
+    b = pe.alpha(hi_k) + r
     if not ((a < 0) != (b < 0)):
         return None
-    root = _root(lambda x: _alpha(pe.A0 + x * pe.A1) + r, lo_k, hi_k)
+    root = _root(lambda x: pe.alpha(x) + r, lo_k, hi_k)
     return root, a < 0
 
 
@@ -1534,7 +1607,7 @@ def _eig_level_set(
                     continue  # on a crossing: either side's classification
                 seg = sum(1 for k in ks if k < x)
             A = pe.A0 + x * pe.A1
-            if (max(_alpha(A), const) + r + _eps(A) < 0) != stable[seg]:
+            if (max(pe.alpha(x), const) + r + _eps(A) < 0) != stable[seg]:
                 return None
     ends = [None, *ks, None]
     out: list[Interval] = []

@@ -375,3 +375,99 @@ def test_synthesis_schur_path_matches_dense(monkeypatch):
         if a.spectral_abscissa is not None:
             assert a.spectral_abscissa == pytest.approx(b.spectral_abscissa, rel=1e-6, abs=1e-12)
     assert schur.final is not None and schur.final.certified == grid.final.certified
+
+
+def test_shifted_back_substitution_matches_one_solve_per_shift():
+    # the recursive blocked substitution against LAPACK's triangular solve, shift by shift,
+    # on sizes below, at and across the leaf size (and not a power of two)
+    import scipy.linalg
+
+    rng = np.random.default_rng(11)
+    s = 0.3 + 1j * np.geomspace(1e-2, 1e2, 17)
+    for n in (1, 5, syn.SHIFTED_SOLVE_LEAF, syn.SHIFTED_SOLVE_LEAF + 1, 97, 150):
+        T = np.triu(rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n))) / math.sqrt(n)
+        T[np.diag_indices(n)] -= 2.0
+        B = rng.normal(size=(n, 2)) + 1j * rng.normal(size=(n, 2))
+        X = syn._shifted_back_substitution(T, B, s)
+        assert X.shape == (n, len(s), 2)
+        for f, x in enumerate(s):
+            ref = scipy.linalg.solve_triangular(x * np.eye(n) - T, B)
+            np.testing.assert_allclose(X[:, f, :], ref, rtol=1e-10, atol=1e-12)
+
+
+def test_lyapunov_on_a_given_schur_form_matches_the_solver():
+    # P from dtrsyl on the caller's real Schur form = scipy's solver's P (non-normal A, with
+    # and without a shift and a right-hand side); a Schur form of another matrix gives a P
+    # that the independent re-check against A rejects
+    import scipy.linalg
+
+    rng = np.random.default_rng(5)
+    n = 60
+    A = rng.normal(size=(n, n)) / math.sqrt(n) + np.diag(rng.uniform(-4.0, -2.0, n))
+    A[np.triu_indices(n, 1)] *= 3.0  # non-normal
+    T, Z = scipy.linalg.schur(A)
+    Q = np.diag(rng.uniform(0.5, 2.0, n))
+    for kw in ({}, {"shift": 0.2}, {"Q": Q}):
+        ref = lyapunov_certificate(A, **kw)
+        got = lyapunov_certificate(A, schur=(T, Z), **kw)
+        assert ref.valid and got.valid
+        assert "dtrsyl" in got.method
+        np.testing.assert_allclose(got.P, ref.P, rtol=1e-8, atol=1e-10 * np.abs(ref.P).max())
+    other = A.copy()
+    other[0, 0] = 5.0  # unstable
+    To, Zo = scipy.linalg.schur(other)
+    bad = lyapunov_certificate(A, schur=(To, Zo))
+    assert not bad.valid
+    mismatch = lyapunov_certificate(A, schur=(T[:5, :5], Z[:5, :5]))
+    assert not mismatch.valid and any("Lyapunov solver failed" in r for r in mismatch.check.reasons)
+
+
+def test_sweep_is_shared_between_ranges(monkeypatch):
+    # crossings on a subrange, from the pencil's kept sweep, are those of a fresh pencil on
+    # that subrange; the sweep runs once per margin
+    # crossings at k = 1 (complex pair) and k = 5 (real), as in the test above
+    A0, A1 = _hidden(
+        np.array([[0.0, 1.0], [-5.0, 1.0]]), np.array([[0.0, 0.0], [1.0, -1.0]]), seed=3
+    )
+    pe = syn._PencilSchur.make_schur(A0, A1, 2.0)
+    fresh = syn._PencilSchur.make_schur(A0, A1, 2.0)
+    assert pe is not None and fresh is not None
+    calls = []
+    orig = syn._PencilSchur._sweep
+
+    def spy(self, r):
+        calls.append(r)
+        return orig(self, r)
+
+    monkeypatch.setattr(syn._PencilSchur, "_sweep", spy)
+    full = pe.crossings(0.0, 1e-6, 1e6)
+    part = pe.crossings(0.0, 2.0, 10.0)
+    assert calls == [0.0]
+    assert [round(k, 9) for k, _ in sorted(full)] == [1.0, 5.0]
+    assert part == [c for c in full if 2.0 < c[0] < 10.0] and len(part) == 1
+    assert sorted(part) == sorted(fresh.crossings(0.0, 2.0, 10.0))
+
+
+def test_schur_first_order_at_zero_matches_svd_path(monkeypatch):
+    # the Kato test with null spaces from the Schur form's triangular solves against the SVD one
+    monkeypatch.setattr(syn, "FAST_COND_LIMIT", 1.0)
+    monkeypatch.setattr(syn, "FAST_BLOCK", 40)
+    f = grow(90, seed=1, interconnection_share=0.8)
+    seen = []
+    orig = syn._stable_below
+
+    def spy(sysm, lo):
+        pe = sysm.pencil
+        if isinstance(pe, syn._PencilSchur):
+            fast = pe.first_order_at_zero()
+            sysm.pencil = None
+            slow = sysm.stable_as_k_to_zero()
+            sysm.pencil = pe
+            seen.append((fast, slow))
+        return orig(sysm, lo)
+
+    monkeypatch.setattr(syn, "_stable_below", spy)
+    syn.synthesize(f, f.sketch(), merge_order(f), margins=False)
+    decided = [(a, b) for a, b in seen if a is not None]
+    assert len(decided) >= 5
+    assert all(a == b for a, b in decided), decided
