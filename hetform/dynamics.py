@@ -917,6 +917,7 @@ def lyapunov_certificate(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
+            X: np.ndarray
             with np.errstate(all="ignore"):
                 if not k:
                     X = np.zeros((0, 0))

@@ -1177,13 +1177,15 @@ class _PencilEig:
     """
 
     __slots__ = ("A0", "A1", "k", "lam", "V", "lu", "U", "W", "L", "R", "q", "_sweeps", "_alphas")
+    _sweeps: dict[float, list[tuple[float, float]]]
+    _alphas: dict[float, float]
 
     def __init__(self, A0, A1, k, lam, V, lu, U, W, L, R):  # type: ignore[no-untyped-def]
         self.A0, self.A1, self.k = A0, A1, k
         self.lam, self.V, self.lu, self.U, self.W, self.L, self.R = lam, V, lu, U, W, L, R
         self.q = U.shape[1]
-        self._sweeps: dict[float, list[tuple[float, float]]] = {}  # r -> every crossing, k > 0
-        self._alphas: dict[float, float] = {}  # k -> alpha(A0 + k A1)
+        self._sweeps = {}  # r -> every crossing (k, w) with k > 0
+        self._alphas = {}  # k -> alpha(A0 + k A1)
 
     def alpha(self, k: float) -> float:
         """``alpha(A0 + k A1)`` (dense eigenvalues), remembered per gain: the re-checks of
