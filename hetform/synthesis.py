@@ -1176,9 +1176,13 @@ class _PencilEig:
     does not apply (rank above 2, ill-conditioned eigenvectors).
     """
 
-    __slots__ = ("A0", "A1", "k", "lam", "V", "lu", "U", "W", "L", "R", "q", "_sweeps", "_alphas")
+    __slots__ = (
+        *("A0", "A1", "k", "lam", "V", "lu", "U", "W", "L", "R", "q"),
+        *("_sweeps", "_alphas", "_verified"),
+    )
     _sweeps: dict[float, list[tuple[float, float]]]
     _alphas: dict[float, float]
+    _verified: dict[tuple[float, float], list[tuple[float, float]]]
 
     def __init__(self, A0, A1, k, lam, V, lu, U, W, L, R):  # type: ignore[no-untyped-def]
         self.A0, self.A1, self.k = A0, A1, k
@@ -1186,6 +1190,7 @@ class _PencilEig:
         self.q = U.shape[1]
         self._sweeps = {}  # r -> every crossing (k, w) with k > 0
         self._alphas = {}  # k -> alpha(A0 + k A1)
+        self._verified = {}  # (r, const) -> gain ranges whose classification was re-checked
 
     def alpha(self, k: float) -> float:
         """``alpha(A0 + k A1)`` (dense eigenvalues), remembered per gain: the re-checks of
@@ -1547,7 +1552,10 @@ def _eig_level_set(
     re-checked by dense eigenvalues (with the margin of :func:`_eps`) at ``lo``, ``hi``
     and every segment's log-midpoint, and a disagreement returns None too (a crossing
     the sweep missed, or an end set by the margin rather than by an eigenvalue
-    crossing).  ``const`` is the spectral abscissa of the gain-independent blocks
+    crossing).  Parts of the range that an earlier call on the same pencil, margin and
+    ``const`` re-checked (the test below the range after the range itself) were sampled
+    then: a segment is sampled at the log-midpoint of its longest part outside them, and
+    a range end inside them is not sampled again.  ``const`` is the spectral abscissa of the gain-independent blocks
     (stable set empty unless ``const < -r``).
     """
     if not const + r < 0:
@@ -1599,10 +1607,19 @@ def _eig_level_set(
     if isinstance(pe, _PencilSchur):
         # the frequency sweep of an ill-conditioned block is re-checked: the classification
         # (with the stability margin of _eps, as the level set classifies) at both ends of
-        # the range and every segment's log-midpoint, by dense eigenvalues
+        # the range and every segment's log-midpoint, by dense eigenvalues -- only on the
+        # parts of the range that no earlier call on this pencil with the same margin
+        # re-checked (same crossings and counts: those parts were sampled then)
         bounds = [lo, *ks, hi]
-        pts: list[tuple[float, int | None]] = [(lo, None), (hi, None)]
-        pts += [(math.sqrt(bounds[i] * bounds[i + 1]), i) for i in range(len(stable))]
+        done = pe._verified.setdefault((r, const), [])
+        pts: list[tuple[float, int | None]] = [
+            (x, None) for x in (lo, hi) if not any(va <= x <= vb for va, vb in done)
+        ]
+        for i in range(len(stable)):
+            rest = _uncovered(bounds[i], bounds[i + 1], done)
+            if rest:  # the log-midpoint of the segment's longest part not sampled before
+                a, b = max(rest, key=lambda p: p[1] / p[0])
+                pts.append((math.sqrt(a * b), i))
         for x, seg in pts:
             if seg is None:
                 if any(abs(x - k) <= 1e-6 * k for k in ks):
@@ -1611,6 +1628,7 @@ def _eig_level_set(
             A = pe.A0 + x * pe.A1
             if (max(pe.alpha(x), const) + r + _eps(A) < 0) != stable[seg]:
                 return None
+        done.append((lo, hi))
     ends = [None, *ks, None]
     out: list[Interval] = []
     i = 0
@@ -1624,6 +1642,21 @@ def _eig_level_set(
         out.append(Interval(ends[i], ends[j + 1]))
         i = j + 1
     return tuple(out)
+
+
+def _uncovered(
+    a: float, b: float, done: Sequence[tuple[float, float]]
+) -> list[tuple[float, float]]:
+    """The parts of ``(a, b)`` outside every range of ``done`` (``0 < a < b``)."""
+    out = [(a, b)]
+    for va, vb in done:
+        out = [
+            piece
+            for x, y in out
+            for piece in ((x, min(y, va)), (max(x, vb), y))
+            if piece[1] > piece[0]
+        ]
+    return out
 
 
 def level_set(

@@ -471,3 +471,44 @@ def test_schur_first_order_at_zero_matches_svd_path(monkeypatch):
     decided = [(a, b) for a, b in seen if a is not None]
     assert len(decided) >= 5
     assert all(a == b for a, b in decided), decided
+
+
+def test_schur_recheck_skips_only_segments_sampled_by_an_earlier_call(monkeypatch):
+    # the range itself, then the test below it (as _stable_below does): the second call
+    # evaluates eigenvalues only on segments outside the first range, and gives the answer a
+    # fresh pencil (nothing sampled yet) gives
+    A0, A1 = _hidden(
+        np.array([[0.0, 1.0], [-5.0, 1.0]]), np.array([[0.0, 0.0], [1.0, -1.0]]), seed=3
+    )
+    pe = syn._PencilSchur.make_schur(A0, A1, 2.0)
+    fresh = syn._PencilSchur.make_schur(A0, A1, 2.0)
+    assert pe is not None and fresh is not None
+    main = syn._eig_level_set(pe, -1.0, 0.0, 0.5, 100.0)  # crossings at 1 and 5
+    assert main is not None and len(main) == 1
+    assert main[0].low == pytest.approx(1.0, rel=1e-9) and main[0].high == pytest.approx(
+        5.0, rel=1e-9
+    )
+    seen: list[float] = []
+    orig = syn._PencilEig.alpha
+
+    def spy(self, k):
+        if k not in self._alphas:
+            seen.append(k)
+        return orig(self, k)
+
+    monkeypatch.setattr(syn._PencilEig, "alpha", spy)
+    below = syn._eig_level_set(pe, -1.0, 0.0, 0.5e-3, 4.0)
+    # segments of the second range: (5e-4, 1), sampled on (0.5, 1) before: its new part
+    # (5e-4, 0.5) at its log-midpoint, and the new range end 5e-4; (1, 4) inside: nothing
+    assert sorted(seen) == pytest.approx([0.5e-3, math.sqrt(0.5e-3 * 0.5)], rel=1e-12)
+    seen.clear()
+    again = syn._eig_level_set(fresh, -1.0, 0.0, 0.5e-3, 4.0)
+    assert len(seen) == 4  # a fresh pencil samples both ends and both segments
+    assert below == again
+    assert below[0].low == pytest.approx(1.0, rel=1e-9) and below[0].high is None
+    seen.clear()
+    assert syn._eig_level_set(pe, -1.0, 0.0, 0.5e-3, 4.0) == below and seen == []
+    assert syn._uncovered(1.0, 10.0, [(2.0, 3.0), (0.5, 1.5), (9.0, 20.0)]) == [
+        (1.5, 2.0),
+        (3.0, 9.0),
+    ]
