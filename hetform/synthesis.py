@@ -47,7 +47,9 @@ from __future__ import annotations
 
 import heapq
 import math
+import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import networkx as nx
@@ -125,6 +127,10 @@ FAST_COND_LIMIT = 1e13
 SCHUR_PENCIL = True
 #: Rows per leaf of the recursive shifted back substitution (:func:`_shifted_back_substitution`).
 SHIFTED_SOLVE_LEAF = 32
+#: Threads for the Schur path's independent dense eigenvalue re-checks (the machine's
+#: cores, at most 4; 1 = serial), on blocks of at least ``RECHECK_THREADS_MIN`` coordinates.
+RECHECK_THREADS = max(1, min(4, os.cpu_count() or 1))
+RECHECK_THREADS_MIN = 200
 #: Half-width (relative) of the bracket in which such a crossing is refined.
 POLISH_BRACKET = 1e-2
 #: The rank-1 margin test reuses a block's eigendecomposition for another edge of the
@@ -1200,6 +1206,19 @@ class _PencilEig:
             a = self._alphas[k] = _alpha(self.A0 + k * self.A1)
         return a
 
+    def alphas(self, ks: Sequence[float]) -> None:
+        """:meth:`alpha` at every gain of ``ks``, computed on up to :data:`RECHECK_THREADS`
+        threads when there are several (LAPACK releases the GIL; the eigenvalue problems
+        are independent, so the answers do not depend on the order they finish in)."""
+        todo = sorted({k for k in ks if k not in self._alphas})
+        if len(todo) < 2 or RECHECK_THREADS < 2 or self.A0.shape[0] < RECHECK_THREADS_MIN:
+            for k in todo:
+                self.alpha(k)
+            return
+        with ThreadPoolExecutor(max_workers=min(RECHECK_THREADS, len(todo))) as ex:
+            vals = list(ex.map(lambda k: _alpha(self.A0 + k * self.A1), todo))
+        self._alphas.update(zip(todo, vals))
+
     @staticmethod
     def make(
         A0: np.ndarray,
@@ -1409,22 +1428,27 @@ def _shifted_back_substitution(T: np.ndarray, B: np.ndarray, s: np.ndarray) -> n
     X[:] = B[:, None, :]
     Xf = X.reshape(n, F * q)
     inv = 1.0 / (s[None, :] - np.diag(T)[:, None])  # N x F
-
-    def solve(a: int, b: int) -> None:
-        if b - a <= SHIFTED_SOLVE_LEAF:
-            for i in range(b - 1, a - 1, -1):
-                if i + 1 < b:
-                    X[i] += np.tensordot(T[i, i + 1 : b], X[i + 1 : b], axes=(0, 0))
-                X[i] *= inv[i][:, None]
-            return
-        m = (a + b) // 2
-        solve(m, b)
-        Xf[a:m] += T[a:m, m:b] @ Xf[m:b]
-        solve(a, m)
-
     if n:
-        solve(0, n)
+        _shifted_rows(T, X, Xf, inv, 0, n)
     return X
+
+
+def _shifted_rows(
+    T: np.ndarray, X: np.ndarray, Xf: np.ndarray, inv: np.ndarray, a: int, b: int
+) -> None:
+    """Rows ``a:b`` of :func:`_shifted_back_substitution` (in place; a module function, not
+    a closure: a recursive closure is a reference cycle that keeps its arrays alive until
+    the garbage collector runs, which made the 30 % benchmark peak at 1.4 GiB)."""
+    if b - a <= SHIFTED_SOLVE_LEAF:
+        for i in range(b - 1, a - 1, -1):
+            if i + 1 < b:
+                X[i] += np.tensordot(T[i, i + 1 : b], X[i + 1 : b], axes=(0, 0))
+            X[i] *= inv[i][:, None]
+        return
+    m = (a + b) // 2
+    _shifted_rows(T, X, Xf, inv, m, b)
+    Xf[a:m] += T[a:m, m:b] @ Xf[m:b]
+    _shifted_rows(T, X, Xf, inv, a, m)
 
 
 class _PencilSchur(_PencilEig):
@@ -1620,10 +1644,14 @@ def _eig_level_set(
             if rest:  # the log-midpoint of the segment's longest part not sampled before
                 a, b = max(rest, key=lambda p: p[1] / p[0])
                 pts.append((math.sqrt(a * b), i))
+        pts = [
+            (x, seg)
+            for x, seg in pts
+            if seg is not None or not any(abs(x - k) <= 1e-6 * k for k in ks)
+        ]  # a range end on a crossing: either side's classification
+        pe.alphas([x for x, _ in pts])  # independent dense problems: on several threads
         for x, seg in pts:
             if seg is None:
-                if any(abs(x - k) <= 1e-6 * k for k in ks):
-                    continue  # on a crossing: either side's classification
                 seg = sum(1 for k in ks if k < x)
             A = pe.A0 + x * pe.A1
             if (max(pe.alpha(x), const) + r + _eps(A) < 0) != stable[seg]:

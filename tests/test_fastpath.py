@@ -512,3 +512,23 @@ def test_schur_recheck_skips_only_segments_sampled_by_an_earlier_call(monkeypatc
         (1.5, 2.0),
         (3.0, 9.0),
     ]
+
+
+def test_threaded_alphas_equal_serial_ones(monkeypatch):
+    # the re-checks' eigenvalue problems on several threads: the same spectral abscissae as
+    # one call per gain on a fresh pencil
+    monkeypatch.setattr(syn, "RECHECK_THREADS", 2)
+    monkeypatch.setattr(syn, "RECHECK_THREADS_MIN", 10)
+    A0, A1 = _hidden(
+        np.array([[0.0, 1.0], [-5.0, 1.0]]), np.array([[0.0, 0.0], [1.0, -1.0]]), seed=3
+    )
+    pe = syn._PencilSchur.make_schur(A0, A1, 2.0)
+    serial = syn._PencilSchur.make_schur(A0, A1, 2.0)
+    assert pe is not None and serial is not None
+    ks = [1e-3, 0.5, 2.0, 3.0, 7.0, 1e3]
+    pe.alphas(ks + [0.5])
+    assert sorted(pe._alphas) == ks
+    for k in ks:
+        assert pe._alphas[k] == serial.alpha(k) == syn._alpha(A0 + k * A1)
+    # crossings at 1 and 5: stable exactly between them
+    assert [pe._alphas[k] < 0 for k in ks] == [False, False, True, True, False, False]
