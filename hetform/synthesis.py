@@ -486,6 +486,9 @@ class _Structure:
         #: (condition above FAST_COND_LIMIT); components containing it skip the
         #: eigendecomposition (they grew from it: see :meth:`_System.skip_eig`)
         self.ill: frozenset[int] | None = None
+        #: the last component whose eigenvector certificate failed its re-check: components
+        #: containing it go straight to the Lyapunov solver (:meth:`_System._add_constant`)
+        self.cert_ill: frozenset[int] | None = None
 
     def aggregate(self, cache: _BlockCache) -> _Aggregate:
         """The :class:`_Aggregate` of ``cache`` over the current components (rebuilt, O(N),
@@ -526,6 +529,7 @@ class _Structure:
         out.qcache = dict(self.qcache)  # a trial may place an agent elsewhere: own entries
         out.aggs = {}  # rebuilt on first use (O(N), as this copy); no stale caches kept
         out.ill = self.ill
+        out.cert_ill = self.cert_ill
         return out
 
     def register(self, k: int) -> None:
@@ -890,7 +894,10 @@ class _System:
         coordinates is certified from its eigenvectors
         (:func:`hetform.dynamics.eigenvector_certificate`, re-checked) before the
         Lyapunov solver is tried; with a Schur-form hint (:class:`_PencilSchur`) the
-        Lyapunov equation is solved on that form first.
+        Lyapunov equation is solved on that form first.  Once an eigenvector certificate
+        fails, blocks grown from that block (:attr:`_Structure.cert_ill`) are not given an
+        eigendecomposition for it again: their eigenvectors are no better conditioned
+        (docs/theory.md 15.7), and it only decides which certificate is tried first.
         """
         lam = V = None
         schur = None
@@ -902,11 +909,19 @@ class _System:
                 lam, V = eig_hint.lam, eig_hint.V
                 if isinstance(eig_hint, _PencilSchur):
                     schur = eig_hint.real_schur
+        st = self._st
+        grown = (  # the block grew from one whose eigenvectors failed before
+            isinstance(key, frozenset)
+            and st is not None
+            and st.cert_ill is not None
+            and st.cert_ill <= key
+        )
         if (
             lam is None
             and certify
             and A0.shape[0] > FAST_BLOCK
             and not (isinstance(key, frozenset) and self.skip_eig(key))
+            and not grown
         ):
             lam, V = np.linalg.eig(A0)
         a = _alpha(A0) if lam is None else float(np.max(lam.real))
@@ -917,6 +932,8 @@ class _System:
             valid = False
             if V is not None and lam is not None:
                 valid = eigenvector_certificate(A0, lam, V).valid
+                if not valid and isinstance(key, frozenset):
+                    self.mark_cert_ill(key)
             if not valid and schur is not None:  # the pencil's Schur form: no second one
                 valid = bool(lyapunov_certificate(A0, schur=schur).valid)
             ok = valid or bool(lyapunov_certificate(A0).valid)
@@ -1103,6 +1120,11 @@ class _System:
     def mark_ill(self, key: frozenset[int]) -> None:
         if self._st is not None:
             self._st.ill = key
+
+    def mark_cert_ill(self, key: frozenset[int]) -> None:
+        """The eigenvector certificate of block ``key`` failed (:attr:`_Structure.cert_ill`)."""
+        if self._st is not None:
+            self._st.cert_ill = key
 
 
 def _level_set(

@@ -532,3 +532,27 @@ def test_threaded_alphas_equal_serial_ones(monkeypatch):
         assert pe._alphas[k] == serial.alpha(k) == syn._alpha(A0 + k * A1)
     # crossings at 1 and 5: stable exactly between them
     assert [pe._alphas[k] < 0 for k in ks] == [False, False, True, True, False, False]
+
+
+def test_generator_skips_eigenvectors_of_sinks_grown_from_a_failed_one(monkeypatch):
+    # once a sink's eigenvector certificate fails, the sinks grown from it go straight to the
+    # Lyapunov certificate: fewer eigendecompositions, the same formation as without the skip
+    monkeypatch.setattr(syn, "FAST_BLOCK", 30)
+    calls = []
+    orig = np.linalg.eig
+
+    def eig(a):
+        calls.append(a.shape[0])
+        return orig(a)
+
+    monkeypatch.setattr(np.linalg, "eig", eig)
+    fast = grow(70, seed=2, interconnection_share=0.9)
+    n_fast = len(calls)
+    calls.clear()
+    monkeypatch.setattr(syn._System, "mark_cert_ill", lambda self, key: None)
+    ref = grow(70, seed=2, interconnection_share=0.9)
+    assert n_fast < len(calls)
+    assert [(e.tail, e.head, e.kind) for e in fast.edges] == [
+        (e.tail, e.head, e.kind) for e in ref.edges
+    ]
+    assert [a.position for a in fast.agents] == [a.position for a in ref.agents]
