@@ -33,9 +33,10 @@ from hetform.pebble import GenericRigidity, MixedPebbleGame, generic_rigidity, s
 #: edges enumerates (the product over agents of C(out-degree, 2)); above it the
 #: verdict is "undecided" and says so.
 PERSISTENCE_CAP = 4096
-#: Largest formation for which a merge order is searched beyond peeling
-#: agents with exactly two edges (each try costs a pebble game).
-MERGE_SEARCH_CAP = 300
+#: Work limit of the merge-order search beyond peeling agents with exactly two edges:
+#: edges inserted into the pebble games that test candidates (one game per candidate, on
+#: the edges that remain; about 6 us per edge on grown formations, so some 25 s).
+MERGE_SEARCH_WORK = 4_000_000
 
 #: Merge cases.  C1 and C2 are the paper's (Section III-B); the others are the
 #: cases it does not name.
@@ -384,7 +385,7 @@ def _order_group(formation: Formation, agents: list[int], placed: set[int]) -> l
     return order
 
 
-def _peel(formation: Formation) -> list[int] | None:
+def _peel(formation: Formation, stopped: list[int] | None = None) -> list[int] | None:
     """Reverse of a construction: remove agents with two edges, preferring unilateral ones.
 
     Returns the removal order (last-joined first) ending with the two core
@@ -395,7 +396,9 @@ def _peel(formation: Formation) -> list[int] | None:
     then both incoming; ties go to the agent latest in the spec.  O(m log n).
     When no agent has exactly two edges (redundant edges), an agent whose
     removal leaves the rest generically rigid is removed instead (one pebble
-    game per candidate, only for formations up to :data:`MERGE_SEARCH_CAP`).
+    game per candidate, latest agents with the fewest incoming edges first),
+    within :data:`MERGE_SEARCH_WORK` pebble-game edges in all; when that limit
+    stops the search, the work done is appended to ``stopped`` (and None returned).
     """
     n = formation.n
     alive = [True] * n
@@ -415,10 +418,11 @@ def _peel(formation: Formation) -> list[int] | None:
     removed: list[int] = []
     remaining = n
 
+    work = 0
+
     def removable_beyond_two() -> int | None:
         """An agent with 3+ edges whose removal leaves the rest rigid (redundant edges)."""
-        if n > MERGE_SEARCH_CAP:
-            return None
+        nonlocal work
 
         def incoming(v: int) -> int:
             return sum(1 for k in inc[v] if edge_alive[k] and formation.edges[k].head == v)
@@ -433,6 +437,11 @@ def _peel(formation: Formation) -> list[int] | None:
                 for k in range(formation.m)
                 if edge_alive[k] and v not in (formation.edges[k].tail, formation.edges[k].head)
             ]
+            if work + len(es) > MERGE_SEARCH_WORK:
+                if stopped is not None:
+                    stopped.append(work)
+                return None
+            work += len(es)
             if _edges_rigid(n, rest, es):
                 return v
         return None
@@ -497,7 +506,8 @@ def merge_order(formation: Formation) -> MergeResult:
         return MergeResult(False, tuple(steps), not problems, tuple(findings))
     if formation.n < 2:
         return MergeResult(True, (), False, ())
-    peel = _peel(formation)
+    stopped: list[int] = []
+    peel = _peel(formation, stopped)
     if peel is None:
         deg = [0] * formation.n
         for e in formation.edges:
@@ -508,6 +518,13 @@ def merge_order(formation: Formation) -> MergeResult:
             why = (
                 f"{', '.join(weak)} {'has' if len(weak) == 1 else 'have'} fewer than two "
                 "edges, so cannot join with two constraints"
+            )
+        elif stopped:
+            why = (
+                "removing agents with two edges gets stuck where every remaining agent has "
+                "three or more edges, and the search for one whose removal keeps the rest "
+                f"rigid stopped after {stopped[0]:,} pebble-game edge insertions (its limit, "
+                "structure.MERGE_SEARCH_WORK) without deciding"
             )
         else:
             why = (

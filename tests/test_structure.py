@@ -133,3 +133,35 @@ def test_no_merge_order_for_non_rigid():
     )
     m = merge_order(f)
     assert not m.valid and any(x.rule == "merge-none" for x in m.findings)
+
+
+def _redundant_grown(n):
+    """A grown formation (no `merge:`) where every 25th agent has a third edge, to agent 0."""
+    from hetform.generate import grow
+
+    f = grow(n, seed=3, interconnection_share=0.1, certify=False)
+    agents = [(a.id, a.sensing, a.position) for a in f.agents]
+    es = [(f.agents[e.tail].id, f.agents[e.head].id) for e in f.edges]
+    es += [(f.agents[v].id, f.agents[0].id) for v in range(10, n, 25)]
+    return make_formation(agents, es, name="redundant")
+
+
+def test_merge_derivation_for_a_large_redundant_formation():
+    # above the old 300-agent cap: the stuck points are resolved by one pebble game each; the
+    # derived order is re-checked step by step (every intermediate formation rigid)
+    f = _redundant_grown(500)
+    m = merge_order(f)
+    assert m.valid and m.derived and len(m.steps) == f.n - 1
+    three = [s for s in m.steps if len(s.edges) == 3]
+    assert len(three) == len(range(10, 500, 25))  # each agent with a third edge joins with it
+
+
+def test_merge_derivation_says_when_its_search_limit_stopped_it(monkeypatch):
+    import hetform.structure as structure
+
+    monkeypatch.setattr(structure, "MERGE_SEARCH_WORK", 100)
+    m = merge_order(_redundant_grown(120))
+    assert not m.valid
+    (fd,) = [x for x in m.findings if x.rule == "merge-none"]
+    assert "stopped after" in fd.message and "MERGE_SEARCH_WORK" in fd.message
+    assert "none can be removed" not in fd.message
