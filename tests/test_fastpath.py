@@ -223,16 +223,15 @@ def test_synthesis_fast_path_matches_dense(monkeypatch):
     assert fast.final is not None and fast.final.certified == dense.final.certified
 
 
-def test_first_order_at_zero_matches_svd_path():
-    # the pencil's Kato test against the SVD one on every large interconnection step
-    f = grow(120, seed=1, interconnection_share=0.8)
-    p = f.sketch()
+def _kato_fast_and_svd(monkeypatch, f, pencil_type):
+    """(pencil's Kato test, SVD Kato test) on every step of ``f``'s synthesis whose pencil is a
+    ``pencil_type``, the undecided fast ones left out."""
     seen = []
     orig = syn._stable_below
 
     def spy(sysm, lo):
         pe = sysm.pencil
-        if pe is not None:
+        if isinstance(pe, pencil_type):
             fast = pe.first_order_at_zero()
             sysm.pencil = None
             slow = sysm.stable_as_k_to_zero()
@@ -240,12 +239,16 @@ def test_first_order_at_zero_matches_svd_path():
             seen.append((fast, slow))
         return orig(sysm, lo)
 
-    syn._stable_below = spy
-    try:
-        syn.synthesize(f, p, merge_order(f), margins=False)
-    finally:
-        syn._stable_below = orig
-    decided = [(a, b) for a, b in seen if a is not None]
+    monkeypatch.setattr(syn, "_stable_below", spy)
+    syn.synthesize(f, f.sketch(), merge_order(f), margins=False)
+    return [(a, b) for a, b in seen if a is not None]
+
+
+def test_first_order_at_zero_matches_svd_path(monkeypatch):
+    # the pencil's Kato test against the SVD one on every large interconnection step
+    decided = _kato_fast_and_svd(
+        monkeypatch, grow(120, seed=1, interconnection_share=0.8), syn._PencilEig
+    )
     assert len(decided) >= 5
     assert all(a == b for a, b in decided), decided
 
@@ -422,16 +425,23 @@ def test_lyapunov_on_a_given_schur_form_matches_the_solver():
     assert not mismatch.valid and any("Lyapunov solver failed" in r for r in mismatch.check.reasons)
 
 
-def test_sweep_is_shared_between_ranges(monkeypatch):
-    # crossings on a subrange, from the pencil's kept sweep, are those of a fresh pencil on
-    # that subrange; the sweep runs once per margin
-    # crossings at k = 1 (complex pair) and k = 5 (real), as in the test above
+def _two_schur_pencils():
+    """Two Schur pencils (at k_r = 2) of the hidden pencil of
+    :func:`test_crossing_evidence_direction_and_residual`: crossings at k = 1 (a complex
+    pair enters the left half-plane) and k = 5 (a real eigenvalue leaves it)."""
     A0, A1 = _hidden(
         np.array([[0.0, 1.0], [-5.0, 1.0]]), np.array([[0.0, 0.0], [1.0, -1.0]]), seed=3
     )
     pe = syn._PencilSchur.make_schur(A0, A1, 2.0)
-    fresh = syn._PencilSchur.make_schur(A0, A1, 2.0)
-    assert pe is not None and fresh is not None
+    other = syn._PencilSchur.make_schur(A0, A1, 2.0)
+    assert pe is not None and other is not None
+    return A0, A1, pe, other
+
+
+def test_sweep_is_shared_between_ranges(monkeypatch):
+    # crossings on a subrange, from the pencil's kept sweep, are those of a fresh pencil on
+    # that subrange; the sweep runs once per margin
+    A0, A1, pe, fresh = _two_schur_pencils()
     calls = []
     orig = syn._PencilSchur._sweep
 
@@ -452,37 +462,18 @@ def test_schur_first_order_at_zero_matches_svd_path(monkeypatch):
     # the Kato test with null spaces from the Schur form's triangular solves against the SVD one
     monkeypatch.setattr(syn, "FAST_COND_LIMIT", 1.0)
     monkeypatch.setattr(syn, "FAST_BLOCK", 40)
-    f = grow(90, seed=1, interconnection_share=0.8)
-    seen = []
-    orig = syn._stable_below
-
-    def spy(sysm, lo):
-        pe = sysm.pencil
-        if isinstance(pe, syn._PencilSchur):
-            fast = pe.first_order_at_zero()
-            sysm.pencil = None
-            slow = sysm.stable_as_k_to_zero()
-            sysm.pencil = pe
-            seen.append((fast, slow))
-        return orig(sysm, lo)
-
-    monkeypatch.setattr(syn, "_stable_below", spy)
-    syn.synthesize(f, f.sketch(), merge_order(f), margins=False)
-    decided = [(a, b) for a, b in seen if a is not None]
+    decided = _kato_fast_and_svd(
+        monkeypatch, grow(90, seed=1, interconnection_share=0.8), syn._PencilSchur
+    )
     assert len(decided) >= 5
     assert all(a == b for a, b in decided), decided
 
 
 def test_schur_recheck_skips_only_segments_sampled_by_an_earlier_call(monkeypatch):
     # the range itself, then the test below it (as _stable_below does): the second call
-    # evaluates eigenvalues only on segments outside the first range, and gives the answer a
-    # fresh pencil (nothing sampled yet) gives
-    A0, A1 = _hidden(
-        np.array([[0.0, 1.0], [-5.0, 1.0]]), np.array([[0.0, 0.0], [1.0, -1.0]]), seed=3
-    )
-    pe = syn._PencilSchur.make_schur(A0, A1, 2.0)
-    fresh = syn._PencilSchur.make_schur(A0, A1, 2.0)
-    assert pe is not None and fresh is not None
+    # evaluates eigenvalues only on the parts of its range outside the first one, and gives
+    # the answer a fresh pencil (nothing sampled yet) gives
+    A0, A1, pe, fresh = _two_schur_pencils()
     main = syn._eig_level_set(pe, -1.0, 0.0, 0.5, 100.0)  # crossings at 1 and 5
     assert main is not None and len(main) == 1
     assert main[0].low == pytest.approx(1.0, rel=1e-9) and main[0].high == pytest.approx(
@@ -519,12 +510,7 @@ def test_threaded_alphas_equal_serial_ones(monkeypatch):
     # one call per gain on a fresh pencil
     monkeypatch.setattr(syn, "RECHECK_THREADS", 2)
     monkeypatch.setattr(syn, "RECHECK_THREADS_MIN", 10)
-    A0, A1 = _hidden(
-        np.array([[0.0, 1.0], [-5.0, 1.0]]), np.array([[0.0, 0.0], [1.0, -1.0]]), seed=3
-    )
-    pe = syn._PencilSchur.make_schur(A0, A1, 2.0)
-    serial = syn._PencilSchur.make_schur(A0, A1, 2.0)
-    assert pe is not None and serial is not None
+    A0, A1, pe, serial = _two_schur_pencils()
     ks = [1e-3, 0.5, 2.0, 3.0, 7.0, 1e3]
     pe.alphas(ks + [0.5])
     assert sorted(pe._alphas) == ks
