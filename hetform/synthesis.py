@@ -909,19 +909,11 @@ class _System:
                 lam, V = eig_hint.lam, eig_hint.V
                 if isinstance(eig_hint, _PencilSchur):
                     schur = eig_hint.real_schur
-        st = self._st
-        grown = (  # the block grew from one whose eigenvectors failed before
-            isinstance(key, frozenset)
-            and st is not None
-            and st.cert_ill is not None
-            and st.cert_ill <= key
-        )
         if (
             lam is None
             and certify
             and A0.shape[0] > FAST_BLOCK
-            and not (isinstance(key, frozenset) and self.skip_eig(key))
-            and not grown
+            and not (isinstance(key, frozenset) and (self.skip_eig(key) or self.skip_cert(key)))
         ):
             lam, V = np.linalg.eig(A0)
         a = _alpha(A0) if lam is None else float(np.max(lam.real))
@@ -1117,6 +1109,12 @@ class _System:
         st = self._st
         return st is not None and st.ill is not None and st.ill <= key
 
+    def skip_cert(self, key: frozenset[int]) -> bool:
+        """Whether the block of agents ``key`` grew from one whose eigenvector certificate
+        failed (:attr:`_Structure.cert_ill`; see :meth:`_add_constant`)."""
+        st = self._st
+        return st is not None and st.cert_ill is not None and st.cert_ill <= key
+
     def mark_ill(self, key: frozenset[int]) -> None:
         if self._st is not None:
             self._st.ill = key
@@ -1223,22 +1221,24 @@ class _PencilEig:
     def alpha(self, k: float) -> float:
         """``alpha(A0 + k A1)`` (dense eigenvalues), remembered per gain: the re-checks of
         :func:`_eig_level_set` and the margins of :func:`_stable_below` ask for some twice."""
-        a = self._alphas.get(k)
-        if a is None:
-            a = self._alphas[k] = _alpha(self.A0 + k * self.A1)
-        return a
+        if k not in self._alphas:
+            self.alphas([k])
+        return self._alphas[k]
 
     def alphas(self, ks: Sequence[float]) -> None:
         """:meth:`alpha` at every gain of ``ks``, computed on up to :data:`RECHECK_THREADS`
         threads when there are several (LAPACK releases the GIL; the eigenvalue problems
         are independent, so the answers do not depend on the order they finish in)."""
         todo = sorted({k for k in ks if k not in self._alphas})
+
+        def one(k: float) -> float:
+            return _alpha(self.A0 + k * self.A1)
+
         if len(todo) < 2 or RECHECK_THREADS < 2 or self.A0.shape[0] < RECHECK_THREADS_MIN:
-            for k in todo:
-                self.alpha(k)
-            return
-        with ThreadPoolExecutor(max_workers=min(RECHECK_THREADS, len(todo))) as ex:
-            vals = list(ex.map(lambda k: _alpha(self.A0 + k * self.A1), todo))
+            vals = [one(k) for k in todo]
+        else:
+            with ThreadPoolExecutor(max_workers=min(RECHECK_THREADS, len(todo))) as ex:
+                vals = list(ex.map(one, todo))
         self._alphas.update(zip(todo, vals))
 
     @staticmethod

@@ -480,14 +480,13 @@ def test_schur_recheck_skips_only_segments_sampled_by_an_earlier_call(monkeypatc
         5.0, rel=1e-9
     )
     seen: list[float] = []
-    orig = syn._PencilEig.alpha
+    orig = syn._PencilEig.alphas
 
-    def spy(self, k):
-        if k not in self._alphas:
-            seen.append(k)
-        return orig(self, k)
+    def spy(self, ks):  # every new eigenvalue problem goes through alphas
+        seen.extend(sorted({k for k in ks if k not in self._alphas}))
+        return orig(self, ks)
 
-    monkeypatch.setattr(syn._PencilEig, "alpha", spy)
+    monkeypatch.setattr(syn._PencilEig, "alphas", spy)
     below = syn._eig_level_set(pe, -1.0, 0.0, 0.5e-3, 4.0)
     # segments of the second range: (5e-4, 1), sampled on (0.5, 1) before: its new part
     # (5e-4, 0.5) at its log-midpoint, and the new range end 5e-4; (1, 4) inside: nothing
