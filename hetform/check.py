@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hetform._blas import one_blas_thread
 from hetform.dynamics import Stability, largest_component, stability
 from hetform.model import DISTANCE, Finding, Formation
 from hetform.pebble import GenericRigidity, generic_rigidity
@@ -100,6 +101,7 @@ def _sorted_findings(findings: list[Finding]) -> tuple[Finding, ...]:
     )
 
 
+@one_blas_thread
 def check_formation(
     formation: Formation,
     *,
@@ -631,6 +633,7 @@ class GainsReport:
         return gains_report_dict(self)
 
 
+@one_blas_thread
 def gains_formation(
     formation: Formation,
     *,

@@ -34,6 +34,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from hetform._blas import one_blas_thread
 from hetform.model import BEARING, DISTANCE, Formation, make_formation
 
 #: Smallest ``|sin|`` between the two constraint directions of a joining agent.
@@ -42,6 +43,7 @@ MIN_SIN = 0.3
 TRIES = 50
 
 
+@one_blas_thread
 def grow(
     n: int,
     *,

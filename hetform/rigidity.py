@@ -81,6 +81,9 @@ SPARSE_SV_RTOL = 1e-6
 #: fraction of its column's largest entry (0 would be no pivoting; 1 full partial pivoting,
 #: whose fill-in is quadratic on grown formations).
 LU_PIVOT_THRESH = 0.01
+#: Seed of the start vectors of the Lanczos iterations in :func:`sparse_singular_values`
+#: (ARPACK's own are random per process; a fixed one gives the same bytes every run).
+ARPACK_SEED = 20261214
 
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])  # rotation by +90 degrees
 
@@ -991,10 +994,17 @@ def sparse_singular_values(
         (dim, dim), matvec=lambda x: lu.solve(lu.solve(x, trans="T")), dtype=float
     )
     k = max(1, min(k, dim - 2))
+    # ARPACK's own start vector is random per process (the last digits of the values
+    # differed between runs): a seeded one makes the output the same bytes every run
+    start = np.random.default_rng(ARPACK_SEED)
     try:
-        lam, X = eigsh(Aop, k=k, M=Bop, sigma=0.0, OPinv=Ainv, which="LM")
+        lam, X = eigsh(
+            Aop, k=k, M=Bop, sigma=0.0, OPinv=Ainv, which="LM", v0=start.standard_normal(dim)
+        )
         RtR = LinearOperator((2 * n, 2 * n), matvec=lambda x: R.T @ (R @ x), dtype=float)
-        top = eigsh(RtR, k=1, which="LA", return_eigenvectors=False)
+        top = eigsh(
+            RtR, k=1, which="LA", return_eigenvectors=False, v0=start.standard_normal(2 * n)
+        )
     except (ArpackError, ValueError, RuntimeError):
         return None
     idx = np.argsort(lam)

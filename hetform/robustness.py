@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hetform._blas import one_blas_thread
 from hetform.check import RANK_TOL
 from hetform.dynamics import stability
 from hetform.errors import HetformError
@@ -640,6 +641,7 @@ def pair_category(alone_i: bool, alone_j: bool, together: bool) -> str:
     return PAIR_TOGETHER if together else PAIR_UNSAFE
 
 
+@one_blas_thread
 def robustness(
     formation: Formation,
     *,

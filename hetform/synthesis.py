@@ -57,6 +57,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, minimize, minimize_scalar
 
+from hetform._blas import one_blas_thread
 from hetform.dynamics import STABILITY_RTOL as DYN_STABILITY_RTOL
 from hetform.dynamics import (
     Stability,
@@ -1920,6 +1921,7 @@ def _default_gain(intervals: Sequence[Interval], ref: float, lo: float, hi: floa
     return None if best is None else best[1]
 
 
+@one_blas_thread
 def synthesize(
     formation: Formation,
     target: np.ndarray,
@@ -2705,6 +2707,7 @@ class StepStability:
     certified: bool
 
 
+@one_blas_thread
 def certify_steps(
     formation: Formation, target: np.ndarray, merge: MergeResult, gains: Sequence[float]
 ) -> tuple[StepStability, ...]:

@@ -11,6 +11,7 @@ PKG = Path(__file__).resolve().parent.parent / "hetform"
 
 #: A module may import only modules earlier in this list.
 ORDER = [
+    "_blas",
     "errors",
     "model",
     "_yaml",

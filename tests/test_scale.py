@@ -169,6 +169,17 @@ def test_sparse_singular_values_equal_dense_ones(sensing):
     assert abs(np.linalg.norm(rigidity_matrix(f, pos) @ y) - s[-1]) < 1e-7 * s[-1]
 
 
+def test_sparse_singular_values_are_the_same_bytes_every_call():
+    """ARPACK's own start vectors are random: the seeded ones make repeated runs agree exactly
+    (without them the last digits differed between runs of ``check``)."""
+    f = grow(400, seed=2, certify=False)
+    pos = f.sketch()
+    a, b = (sparse_singular_values(f, pos, order_of(f)) for _ in range(2))
+    assert a is not None and b is not None
+    assert a.smallest == b.smallest  # floats compared exactly
+    assert a.sigma_max == b.sigma_max and a.softest.tobytes() == b.softest.tobytes()
+
+
 def test_sparse_singular_values_refuse_flexible_shapes():
     f = grow(60, seed=2, certify=False)
     pos, moved = degenerate(f, np.random.default_rng(0), 1)
