@@ -852,6 +852,7 @@ def lyapunov_certificate(
     residual_rtol: float = RESIDUAL_RTOL,
     symmetry_rtol: float = SYMMETRY_RTOL,
     schur: tuple[np.ndarray, np.ndarray] | None = None,
+    solved: np.ndarray | None = None,
 ) -> Certificate:
     """Solve ``A_s^T P + P A_s = -Q`` (``A_s = A + shift I``, ``Q = I`` by default) and re-check it.
 
@@ -873,6 +874,10 @@ def lyapunov_certificate(
         equation is then solved on it, ``T_s^T Y + Y T_s = -Z^T Q Z`` by LAPACK
         ``dtrsyl`` and ``P = Z Y Z^T``, without the solver's own Schur decomposition
         (the dominant O(k^3) cost).  The re-check is the same, against ``A`` itself.
+    solved : ndarray, optional
+        :func:`lyapunov_on_schur` of ``schur``, already computed by the caller (for
+        ``shift = 0`` and ``Q = I``; ignored otherwise): used instead of solving
+        again.  The re-check is the same, against ``A``.
 
     Returns
     -------
@@ -921,6 +926,8 @@ def lyapunov_certificate(
             with np.errstate(all="ignore"):
                 if not k:
                     X = np.zeros((0, 0))
+                elif schur is not None and solved is not None and not shift and Q is None:
+                    X = np.asarray(solved, dtype=float)
                 elif schur is not None:
                     X = _lyapunov_on_schur(schur, shift, Qm)
                 else:
@@ -954,6 +961,17 @@ def lyapunov_certificate(
         L = A.T @ P + P @ A
         margin = -0.5 * float(scipy.linalg.eigh(0.5 * (L + L.T), P, eigvals_only=True)[-1])
     return Certificate(P, chk.min_eig_P, chk.max_eig_lyap, margin, method, float(shift), chk)
+
+
+def lyapunov_on_schur(schur: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """``X`` with ``A^T X + X A = -I`` from a real Schur form ``A = Z T Z^T``, not re-checked.
+
+    The solve of :func:`lyapunov_certificate` with ``schur=`` (floating-point warnings
+    off, as there), for a caller that solves it ahead; hand it to that function as
+    ``solved``.
+    """
+    with np.errstate(all="ignore"):
+        return _lyapunov_on_schur(schur, 0.0, np.eye(np.shape(schur[0])[0]))
 
 
 def _lyapunov_on_schur(

@@ -49,7 +49,7 @@ import heapq
 import math
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import networkx as nx
@@ -64,6 +64,7 @@ from hetform.dynamics import (
     edge_blocks,
     eigenvector_certificate,
     lyapunov_certificate,
+    lyapunov_on_schur,
     stability,
     stability_threshold,
 )
@@ -132,6 +133,9 @@ SHIFTED_SOLVE_LEAF = 32
 #: cores, at most 4; 1 = serial), on blocks of at least ``RECHECK_THREADS_MIN`` coordinates.
 RECHECK_THREADS = max(1, min(4, os.cpu_count() or 1))
 RECHECK_THREADS_MIN = 200
+#: :func:`_stable_below` tests the gains down to ``lo * BELOW_RANGE`` (``lo`` the bottom of
+#: the search range) on the fast path.
+BELOW_RANGE = 1e-3
 #: Half-width (relative) of the bracket in which such a crossing is refined.
 POLISH_BRACKET = 1e-2
 #: The rank-1 margin test reuses a block's eigendecomposition for another edge of the
@@ -266,6 +270,29 @@ def _alpha(A: np.ndarray) -> float:
     if A.size == 0:
         return -math.inf
     return float(np.max(np.linalg.eigvals(A).real))
+
+
+def _pencil_alpha(A0: np.ndarray, A1: np.ndarray, k: float) -> float:
+    """``alpha(A0 + k A1)``: the one expression of it, whichever thread computes it."""
+    return _alpha(A0 + k * A1)
+
+
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _workers() -> ThreadPoolExecutor | None:
+    """``RECHECK_THREADS - 1`` worker threads (the calling thread is the last one), or None.
+
+    Dense eigenvalue problems handed to them are pure functions of their matrices (and
+    BLAS runs on one thread, :mod:`hetform._blas`), so no answer depends on which thread
+    computes it or when; a value that is never asked for is simply not used.
+    """
+    global _POOL
+    if RECHECK_THREADS < 2:
+        return None
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=RECHECK_THREADS - 1, thread_name_prefix="hetform")
+    return _POOL
 
 
 def _eps(A: np.ndarray) -> float:
@@ -902,6 +929,7 @@ class _System:
         """
         lam = V = None
         schur = None
+        solved: np.ndarray | None = None
         if eig_hint is not None and A0.size:
             Ah = eig_hint.matrix
             if Ah.shape == A0.shape and np.abs(Ah - A0).max() <= RANK1_REUSE_RTOL * max(
@@ -910,6 +938,7 @@ class _System:
                 lam, V = eig_hint.lam, eig_hint.V
                 if isinstance(eig_hint, _PencilSchur):
                     schur = eig_hint.real_schur
+                    solved = eig_hint.lyapunov
         if (
             lam is None
             and certify
@@ -928,7 +957,7 @@ class _System:
                 if not valid and isinstance(key, frozenset):
                     self.mark_cert_ill(key)
             if not valid and schur is not None:  # the pencil's Schur form: no second one
-                valid = bool(lyapunov_certificate(A0, schur=schur).valid)
+                valid = bool(lyapunov_certificate(A0, schur=schur, solved=solved).valid)
             ok = valid or bool(lyapunov_certificate(A0).valid)
         if cache is not None:
             cache[key] = (a, ok)
@@ -1050,7 +1079,12 @@ class _System:
                 if ill:
                     self.mark_ill(key)
             if pe is None and (ill or self.skip_eig(key)) and SCHUR_PENCIL:
-                pe = _PencilSchur.make_schur(b.A0, b.A1, k)
+                # ahead: the re-checks at the range's ends, and those of _stable_below when
+                # no crossing lies below lo (its range's end, and the log-midpoint of the
+                # part below lo, as _eig_level_set computes it)
+                low = lo * BELOW_RANGE
+                ahead = ((lo, hi), (low, math.sqrt(low * lo)))
+                pe = _PencilSchur.make_schur(b.A0, b.A1, k, ahead=ahead)
             self.pencil = pe
         if self.pencil is None:
             return None
@@ -1205,11 +1239,13 @@ class _PencilEig:
 
     __slots__ = (
         *("A0", "A1", "k", "lam", "V", "lu", "U", "W", "L", "R", "q"),
-        *("_sweeps", "_alphas", "_verified"),
+        *("_sweeps", "_alphas", "_verified", "_pending", "_spectrum0"),
     )
     _sweeps: dict[float, list[tuple[float, float]]]
     _alphas: dict[float, float]
     _verified: dict[tuple[float, float], list[tuple[float, float]]]
+    _pending: dict[float, tuple[Future[np.ndarray], int]]
+    _spectrum0: tuple[Future[np.ndarray], int] | None
 
     def __init__(self, A0, A1, k, lam, V, lu, U, W, L, R):  # type: ignore[no-untyped-def]
         self.A0, self.A1, self.k = A0, A1, k
@@ -1218,6 +1254,8 @@ class _PencilEig:
         self._sweeps = {}  # r -> every crossing (k, w) with k > 0
         self._alphas = {}  # k -> alpha(A0 + k A1)
         self._verified = {}  # (r, const) -> gain ranges whose classification was re-checked
+        self._pending = {}  # k -> alpha(A0 + k A1) being computed ahead (:meth:`prefetch`)
+        self._spectrum0 = None  # eigvals(A0) being computed ahead (:meth:`first_order_at_zero`)
 
     def alpha(self, k: float) -> float:
         """``alpha(A0 + k A1)`` (dense eigenvalues), remembered per gain: the re-checks of
@@ -1227,20 +1265,63 @@ class _PencilEig:
         return self._alphas[k]
 
     def alphas(self, ks: Sequence[float]) -> None:
-        """:meth:`alpha` at every gain of ``ks``, computed on up to :data:`RECHECK_THREADS`
-        threads when there are several (LAPACK releases the GIL; the eigenvalue problems
-        are independent, so the answers do not depend on the order they finish in)."""
+        """:meth:`alpha` at every gain of ``ks``, on up to :data:`RECHECK_THREADS` threads
+        when there are several (LAPACK releases the GIL; the eigenvalue problems are
+        independent, so the answers do not depend on the order they finish in).  Every
+        gain is handed to the workers (:func:`_workers`); the calling thread computes,
+        last first and one at a time, those that no worker has started, then collects
+        the rest, and last the ones :meth:`prefetch` started earlier."""
         todo = sorted({k for k in ks if k not in self._alphas})
-
-        def one(k: float) -> float:
-            return _alpha(self.A0 + k * self.A1)
-
-        if len(todo) < 2 or RECHECK_THREADS < 2 or self.A0.shape[0] < RECHECK_THREADS_MIN:
-            vals = [one(k) for k in todo]
+        ahead = [k for k in todo if k in self._pending]  # collected last: they may still run
+        todo = [k for k in todo if k not in self._pending]
+        pool = _workers() if self.A0.shape[0] >= RECHECK_THREADS_MIN else None
+        futures: dict[float, Future[float]] = {}
+        if pool is not None and len(todo) > 1:
+            futures = {k: pool.submit(_pencil_alpha, self.A0, self.A1, k) for k in todo}
+            for k in reversed(todo):  # one at a time: a worker that frees up takes the next
+                if futures[k].cancel():
+                    del futures[k]
+                    self._alphas[k] = _pencil_alpha(self.A0, self.A1, k)
         else:
-            with ThreadPoolExecutor(max_workers=min(RECHECK_THREADS, len(todo))) as ex:
-                vals = list(ex.map(one, todo))
-        self._alphas.update(zip(todo, vals))
+            for k in todo:
+                self._alphas[k] = _pencil_alpha(self.A0, self.A1, k)
+        for k, f in futures.items():
+            self._alphas[k] = f.result()
+        for k in ahead:
+            fu, i = self._pending.pop(k)
+            self._alphas[k] = float(np.max(fu.result()[i].real))
+
+    def prefetch(self, ks: Sequence[float], spectrum0: bool = False) -> bool:
+        """Start the eigenvalues of :meth:`alpha` at the gains ``ks`` (and, with
+        ``spectrum0``, of ``A0``) on a worker thread, to be collected when asked for.
+
+        One stacked ``numpy.linalg.eigvals`` call: numpy's eigenvalue routines release
+        the GIL for the whole stack, so it runs while this thread is in scipy's LAPACK
+        wrappers (which hold the GIL: a worker doing one small problem after another would
+        wait for each to return).  Per matrix the same LAPACK call as one at a time, so the
+        same bits (tested).  False, and nothing started, without workers or on a small block.
+        """
+        pool = _workers() if self.A0.shape[0] >= RECHECK_THREADS_MIN else None
+        ks = [k for k in dict.fromkeys(ks) if k not in self._alphas and k not in self._pending]
+        if pool is None or not (ks or spectrum0):
+            return False
+        mats = [self.A0 + k * self.A1 for k in ks]  # the expression of _pencil_alpha
+        if spectrum0:
+            mats.append(self.A0)
+        fu = pool.submit(np.linalg.eigvals, np.stack(mats))
+        self._pending.update({k: (fu, i) for i, k in enumerate(ks)})
+        if spectrum0:
+            self._spectrum0 = (fu, len(ks))
+        return True
+
+    def prefetch_groups(self, groups: Sequence[Sequence[float]], spectrum0: bool) -> bool:
+        """:meth:`prefetch` of each group of gains in turn (``spectrum0`` with the last):
+        the worker finishes the groups in this order, so a caller that needs only the
+        first waits only for it."""
+        started = False
+        for i, ks in enumerate(groups):
+            started |= self.prefetch(ks, spectrum0 and i == len(groups) - 1)
+        return started
 
     @staticmethod
     def make(
@@ -1384,7 +1465,7 @@ class _PencilEig:
             or float(np.abs(Yt @ A0).max()) > 1e-9 * n * scale * yn
         ):
             return None
-        w = np.linalg.eigvals(A0)
+        w = np.linalg.eigvals(A0) if self._spectrum0 is None else self._spectrum0[0].result()[-1]
         small = np.abs(w) <= 1e-10 * scale
         if int(np.sum(small)) != q:
             return None
@@ -1487,15 +1568,18 @@ class _PencilSchur(_PencilEig):
     ``k_r`` is the Lyapunov one, solved on the real Schur form (:attr:`real_schur`).
     """
 
-    __slots__ = ("T", "Z", "B", "C", "real_schur")
+    __slots__ = ("T", "Z", "B", "C", "real_schur", "lyapunov")
     T: np.ndarray
     Z: np.ndarray
     B: np.ndarray
     C: np.ndarray
     real_schur: tuple[np.ndarray, np.ndarray]
+    lyapunov: np.ndarray | None
 
     @staticmethod
-    def make_schur(A0: np.ndarray, A1: np.ndarray, k_r: float) -> _PencilSchur | None:
+    def make_schur(
+        A0: np.ndarray, A1: np.ndarray, k_r: float, ahead: Sequence[Sequence[float]] = ()
+    ) -> _PencilSchur | None:
         """The Schur form at ``k_r``, or None when ``rank A1`` is not 1 or 2.
 
         The real Schur form (LAPACK ``dgees``, about 2.4x faster than the complex one
@@ -1503,16 +1587,33 @@ class _PencilSchur(_PencilEig):
         ``k_r`` (:func:`hetform.dynamics.lyapunov_certificate` with ``schur=``), and
         turned into the complex one by ``scipy.linalg.rsf2csf`` (unitary rotations of
         the 2 x 2 blocks, O(N^2) each).
+
+        With a worker thread (:func:`_workers`), the dense eigenvalues that the step's
+        re-checks will ask for and that do not depend on the sweep (:meth:`alpha` at the
+        groups of gains ``ahead``, ``eigvals(A0)`` for :meth:`first_order_at_zero`) start on it
+        before the form (:meth:`prefetch`), and this thread solves the Lyapunov equation
+        of the certificate at ``k_r`` on the form right away (:attr:`lyapunov`,
+        :func:`hetform.dynamics.lyapunov_on_schur`; scipy's LAPACK calls hold the GIL,
+        numpy's stacked eigenvalues do not, so the two overlap).  The same computations
+        as without the worker, so the same answers.
         """
         split = _low_rank(A1)
         if split is None:
             return None
         U, W = split
+        pe = _PencilSchur(A0, A1, k_r, np.empty(0), None, None, U, W, None, None)
+        ahead_started = pe.prefetch_groups(ahead, spectrum0=bool(ahead))
         Tr, Zr = scipy.linalg.schur(A0 + k_r * A1, output="real")
         if not (np.isfinite(Tr).all() and np.isfinite(Zr).all()):
             return None
+        pe.lyapunov = None
+        if ahead_started:
+            try:
+                pe.lyapunov = lyapunov_on_schur((Tr, Zr))
+            except (ValueError, np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+                pass  # the certificate solves it again and reports the failure
         T, Z = scipy.linalg.rsf2csf(Tr, Zr, check_finite=False)
-        pe = _PencilSchur(A0, A1, k_r, np.diag(T).copy(), None, None, U, W, None, None)
+        pe.lam = np.diag(T).copy()
         pe.T, pe.Z = T, Z
         pe.real_schur = (Tr, Zr)
         pe.B = Z.conj().T @ U  # N x q
@@ -2325,7 +2426,7 @@ def _stable_below(sysm: _System, lo: float) -> bool:
     To first order as ``k -> 0`` (:meth:`_System.stable_as_k_to_zero`), and on
     ``[lo / 1000, lo]`` with the stability margin of :func:`_eps` at
     ``lo / 10, lo / 100, lo / 1000``.  With the fast path's eigendecomposition the
-    segment is checked by its crossings (none there) and the margin at ``lo / 1000``
+    segment (down to ``lo *`` :data:`BELOW_RANGE`) is checked by its crossings (none there) and the margin at ``lo / 1000``
     only, where it is smallest (the joining agent's eigenvalues leave zero in
     proportion to ``k``).
     """
@@ -2337,13 +2438,13 @@ def _stable_below(sysm: _System, lo: float) -> bool:
     f = sysm.margin_fn(0.0)
     pe = sysm.pencil
     if pe is not None:
-        below = _eig_level_set(pe, sysm.alpha_const, 0.0, lo * 1e-3, max(lo, pe.k) * 2.0)
+        below = _eig_level_set(pe, sysm.alpha_const, 0.0, lo * BELOW_RANGE, max(lo, pe.k) * 2.0)
         if below is not None:
             return (
                 bool(below)
                 and below[0].low is None
                 and (below[0].high is None or below[0].high > lo)
-                and f(lo * 1e-3) < 0
+                and f(lo * BELOW_RANGE) < 0
             )
     return all(f(lo * 10.0**-j) < 0 for j in (1, 2, 3))
 

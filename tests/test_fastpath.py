@@ -541,3 +541,76 @@ def test_generator_skips_eigenvectors_of_sinks_grown_from_a_failed_one(monkeypat
         (e.tail, e.head, e.kind) for e in ref.edges
     ]
     assert [a.position for a in fast.agents] == [a.position for a in ref.agents]
+
+
+def test_prefetched_eigenvalues_and_lyapunov_solve_are_the_ones_computed_later(monkeypatch):
+    # the Schur path's work started ahead (stacked eigenvalues on a worker, the Lyapunov
+    # solve right after the form) gives the bits that computing it when asked gives, and is
+    # used: the prefetched gains are not computed again
+    monkeypatch.setattr(syn, "RECHECK_THREADS", 2)
+    monkeypatch.setattr(syn, "RECHECK_THREADS_MIN", 10)
+    A0, A1, _, plain = _two_schur_pencils()
+    ahead = ((1e-3, 1e3), (1e-6, math.sqrt(1e-6 * 1e-3)))
+    pe = syn._PencilSchur.make_schur(A0, A1, 2.0, ahead=ahead)
+    assert pe is not None and plain.lyapunov is None and pe.lyapunov is not None
+    assert sorted(pe._pending) == sorted(k for group in ahead for k in group)
+    assert pe._spectrum0 is not None
+    computed: list[float] = []
+    orig = syn._pencil_alpha
+
+    def spy(A0_, A1_, k):
+        computed.append(k)
+        return orig(A0_, A1_, k)
+
+    monkeypatch.setattr(syn, "_pencil_alpha", spy)
+    ks = [1e-6, 1e-3, 0.5, 3.0, 1e3]
+    pe.alphas(ks)
+    assert sorted(computed) == [0.5, 3.0]  # only the gains nobody started
+    assert list(pe._pending) == [math.sqrt(1e-6 * 1e-3)]  # the one not asked for yet
+    for k in ks:
+        assert pe._alphas[k] == syn._alpha(A0 + k * A1)
+    mid = math.sqrt(1e-6 * 1e-3)
+    pe.alphas([mid])  # a prefetched gain asked for alone
+    assert not pe._pending and sorted(computed) == [0.5, 3.0]
+    assert pe._alphas[mid] == syn._alpha(A0 + mid * A1)
+    assert np.array_equal(pe._spectrum0[0].result()[-1], np.linalg.eigvals(A0))
+    A = pe.matrix
+    ahead_cert = lyapunov_certificate(A, schur=pe.real_schur, solved=pe.lyapunov)
+    own = lyapunov_certificate(A, schur=plain.real_schur)
+    assert np.array_equal(ahead_cert.P, own.P) and ahead_cert.valid == own.valid
+    # a solution that is not one is rejected by the same re-check
+    wrong = lyapunov_certificate(A, schur=pe.real_schur, solved=-pe.lyapunov)
+    assert not wrong.valid
+
+
+def test_synthesis_with_workers_equals_serial_synthesis(monkeypatch):
+    # the whole Schur path (every eigendecomposition treated as ill-conditioned) with a worker
+    # thread and without: the same steps, bit for bit
+    f = grow(70, seed=4, interconnection_share=0.6)
+    p, mo = f.sketch(), merge_order(f)
+    monkeypatch.setattr(syn, "FAST_COND_LIMIT", 1.0)
+    monkeypatch.setattr(syn, "FAST_BLOCK", 40)
+    monkeypatch.setattr(syn, "RECHECK_THREADS_MIN", 40)
+    monkeypatch.setattr(syn, "RECHECK_THREADS", 2)
+    used: list[bool] = []
+    orig = syn._PencilEig.prefetch
+
+    def spy(self, ks, spectrum0=False):
+        used.append(orig(self, ks, spectrum0))
+        return used[-1]
+
+    monkeypatch.setattr(syn._PencilEig, "prefetch", spy)
+    threaded = syn.synthesize(f, p, mo, margins=False)
+    assert sum(used) >= 10  # the prefetch ran on most Schur steps
+    monkeypatch.setattr(syn, "RECHECK_THREADS", 1)
+    used.clear()
+    serial = syn.synthesize(f, p, mo, margins=False)
+    assert not any(used)
+    assert sum(s.method == "crossings-schur" for s in serial.steps) >= 5
+    assert [
+        (s.min_gain_status, s.gain, s.stabilizing_intervals, s.certified, s.spectral_abscissa)
+        for s in threaded.steps
+    ] == [
+        (s.min_gain_status, s.gain, s.stabilizing_intervals, s.certified, s.spectral_abscissa)
+        for s in serial.steps
+    ]
