@@ -295,6 +295,16 @@ def _workers() -> ThreadPoolExecutor | None:
     return _POOL
 
 
+def _forget_workers() -> None:
+    """In a forked child (``hetform check --jobs``): the parent's worker threads do not exist
+    there, and a task queued to their pool would never run; the child makes its own."""
+    global _POOL
+    _POOL = None
+
+
+os.register_at_fork(after_in_child=_forget_workers)
+
+
 def _eps(A: np.ndarray) -> float:
     """The stability margin of :func:`hetform.dynamics.stability_threshold` (same test everywhere)."""
     return max(stability_threshold(A, STABILITY_RTOL), 1e-300)
@@ -1266,8 +1276,8 @@ class _PencilEig:
 
     def alphas(self, ks: Sequence[float]) -> None:
         """:meth:`alpha` at every gain of ``ks``, on up to :data:`RECHECK_THREADS` threads
-        when there are several (LAPACK releases the GIL; the eigenvalue problems are
-        independent, so the answers do not depend on the order they finish in).  Every
+        when there are several (numpy's eigenvalue routines release the GIL; the problems
+        are independent, so the answers do not depend on the order they finish in).  Every
         gain is handed to the workers (:func:`_workers`); the calling thread computes,
         last first and one at a time, those that no worker has started, then collects
         the rest, and last the ones :meth:`prefetch` started earlier."""

@@ -614,3 +614,28 @@ def test_synthesis_with_workers_equals_serial_synthesis(monkeypatch):
         (s.min_gain_status, s.gain, s.stabilizing_intervals, s.certified, s.spectral_abscissa)
         for s in serial.steps
     ]
+
+
+def _in_forked_child(args):
+    """Run in a forked process: the inherited pool is forgotten, and a prefetch there runs."""
+    A0, A1 = args
+    forgot = syn._POOL is None
+    pe = syn._PencilSchur.make_schur(A0, A1, 2.0, ahead=((1e-3, 1e3),))
+    assert pe is not None
+    pe.alphas([1e-3, 1e3, 0.5, 3.0])
+    return forgot, [pe._alphas[k] for k in (1e-3, 1e3, 0.5, 3.0)]
+
+
+def test_a_forked_child_does_not_queue_work_to_the_parents_threads(monkeypatch):
+    # `check --jobs` forks: the parent's worker threads are not in the child, so a task
+    # queued to the inherited pool would wait forever (the child makes its own pool)
+    import multiprocessing
+
+    monkeypatch.setattr(syn, "RECHECK_THREADS", 2)
+    monkeypatch.setattr(syn, "RECHECK_THREADS_MIN", 10)
+    A0, A1, pe, _ = _two_schur_pencils()
+    assert syn._workers() is not None  # the parent has its pool
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        forgot, vals = pool.apply_async(_in_forked_child, ((A0, A1),)).get(timeout=120)
+    assert forgot
+    assert vals == [syn._alpha(A0 + k * A1) for k in (1e-3, 1e3, 0.5, 3.0)]
