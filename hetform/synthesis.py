@@ -269,12 +269,22 @@ def _alpha(A: np.ndarray) -> float:
     """Spectral abscissa of a square matrix (-inf for an empty one)."""
     if A.size == 0:
         return -math.inf
-    return float(np.max(np.linalg.eigvals(A).real))
+    return _abscissa(np.linalg.eigvals(A))
+
+
+def _abscissa(w: np.ndarray) -> float:
+    """The largest real part of the eigenvalues ``w`` (non-empty)."""
+    return float(np.max(w.real))
+
+
+def _pencil_matrix(A0: np.ndarray, A1: np.ndarray, k: float) -> np.ndarray:
+    """``A0 + k A1``: the one expression of it, whichever thread uses it (same bits)."""
+    return A0 + k * A1
 
 
 def _pencil_alpha(A0: np.ndarray, A1: np.ndarray, k: float) -> float:
-    """``alpha(A0 + k A1)``: the one expression of it, whichever thread computes it."""
-    return _alpha(A0 + k * A1)
+    """``alpha(A0 + k A1)``."""
+    return _alpha(_pencil_matrix(A0, A1, k))
 
 
 _POOL: ThreadPoolExecutor | None = None
@@ -1299,7 +1309,7 @@ class _PencilEig:
             self._alphas[k] = f.result()
         for k in ahead:
             fu, i = self._pending.pop(k)
-            self._alphas[k] = float(np.max(fu.result()[i].real))
+            self._alphas[k] = _abscissa(fu.result()[i])
 
     def prefetch(self, ks: Sequence[float], spectrum0: bool = False) -> bool:
         """Start the eigenvalues of :meth:`alpha` at the gains ``ks`` (and, with
@@ -1315,7 +1325,7 @@ class _PencilEig:
         ks = [k for k in dict.fromkeys(ks) if k not in self._alphas and k not in self._pending]
         if pool is None or not (ks or spectrum0):
             return False
-        mats = [self.A0 + k * self.A1 for k in ks]  # the expression of _pencil_alpha
+        mats = [_pencil_matrix(self.A0, self.A1, k) for k in ks]
         if spectrum0:
             mats.append(self.A0)
         fu = pool.submit(np.linalg.eigvals, np.stack(mats))
