@@ -212,7 +212,8 @@ class Certificate:
         ``gamma`` with ``A^T P + P A <= -2 gamma P`` (``-lambda_max`` of the pencil
         ``(A^T P + P A, P)``, halved); then ``V' <= -2 gamma V`` and
         ``|y(t)| <= sqrt(cond(P)) exp(-gamma t) |y(0)|``.  Never above the true
-        rate; equal to it for normal ``A``.  NaN when invalid.
+        rate; equal to it for normal ``A``.  NaN when invalid or not asked for
+        (:func:`lyapunov_certificate` with ``margin=False``).
     method : str
         How ``P`` was obtained.
     shift : float
@@ -817,8 +818,8 @@ def check_certificate(
             f"P is not safely positive definite: lambda_min = {min_p:.3e}, "
             f"lambda_max = {max_p:.3e} (need ratio > {pd_rtol:g})"
         )
-    L = A.T @ Ps + Ps @ A
-    L = 0.5 * (L + L.T)
+    PA = Ps @ A
+    L = PA + PA.T  # A^T P_s + P_s A, symmetric by construction (P_s is)
     max_l = float(np.linalg.eigvalsh(L)[-1])
     lyap_scale = 2.0 * _norm2_bound(A) * float(np.abs(eP).max())
     if not max_l < -lyap_rtol * lyap_scale:
@@ -830,7 +831,7 @@ def check_certificate(
     if Q is not None:
         Qm = np.asarray(Q, dtype=float)
         As = A + shift * np.eye(k)
-        R = As.T @ Ps + Ps @ As + Qm
+        R = L + (2.0 * shift) * Ps + Qm  # A_s^T P_s + P_s A_s + Q
         denom = 2.0 * float(np.linalg.norm(As)) * float(np.linalg.norm(Ps)) + float(
             np.linalg.norm(Qm)
         )
@@ -853,6 +854,7 @@ def lyapunov_certificate(
     symmetry_rtol: float = SYMMETRY_RTOL,
     schur: tuple[np.ndarray, np.ndarray] | None = None,
     solved: np.ndarray | None = None,
+    margin: bool = True,
 ) -> Certificate:
     """Solve ``A_s^T P + P A_s = -Q`` (``A_s = A + shift I``, ``Q = I`` by default) and re-check it.
 
@@ -878,6 +880,10 @@ def lyapunov_certificate(
         :func:`lyapunov_on_schur` of ``schur``, already computed by the caller (for
         ``shift = 0`` and ``Q = I``; ignored otherwise): used instead of solving
         again.  The re-check is the same, against ``A``.
+    margin : bool
+        Compute :attr:`Certificate.margin` (a generalized symmetric eigenproblem, about
+        as costly as the solve itself); False leaves it NaN, for a caller that needs
+        only the verdict.
 
     Returns
     -------
@@ -955,12 +961,12 @@ def lyapunov_certificate(
             chk.tolerances,
         )
     P = 0.5 * (X + X.T)
-    margin = float("nan")
-    if chk.ok and k:
+    rate = float("nan")
+    if chk.ok and k and margin:
         # largest gamma with A^T P + P A <= -2 gamma P  (generalized eigenproblem)
         L = A.T @ P + P @ A
-        margin = -0.5 * float(scipy.linalg.eigh(0.5 * (L + L.T), P, eigvals_only=True)[-1])
-    return Certificate(P, chk.min_eig_P, chk.max_eig_lyap, margin, method, float(shift), chk)
+        rate = -0.5 * float(scipy.linalg.eigh(0.5 * (L + L.T), P, eigvals_only=True)[-1])
+    return Certificate(P, chk.min_eig_P, chk.max_eig_lyap, rate, method, float(shift), chk)
 
 
 def lyapunov_on_schur(schur: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
@@ -983,13 +989,96 @@ def _lyapunov_on_schur(
     if T.shape != (k, k) or Z.shape != (k, k) or Q.shape != (k, k):
         raise ValueError(f"Schur form of shape {T.shape}, {Z.shape} for a {Q.shape} equation")
     Ts = T + shift * np.eye(k)
-    (trsyl,) = scipy.linalg.get_lapack_funcs(("trsyl",), (Ts,))
-    Y, scale, info = trsyl(Ts, Ts, -(Z.T @ Q @ Z), trana="T", tranb="N", isgn=1)
+    C = -(Z.T @ Q @ Z)
+    C = 0.5 * (C + C.T)  # Q is symmetric; its transformation is, to rounding
+    Y = C.copy()
+    try:
+        _trlyap(Ts, Y, 0, k)
+    except _ScaledSolve:  # a block needed dtrsyl's overflow scaling: the whole equation in one call
+        (trsyl,) = scipy.linalg.get_lapack_funcs(("trsyl",), (Ts,))
+        Y, scale, info = trsyl(Ts, Ts, C, trana="T", tranb="N", isgn=1)
+        if info < 0:
+            raise ValueError(f"dtrsyl: illegal argument {-info}") from None
+        Y = Y / scale
+    # dtrsyl's info = 1 (eigenvalues of T_s and -T_s close: A_s near marginal) gives a
+    # perturbed solution, left to the re-check like the solver's warning
+    return Z @ Y @ Z.T
+
+
+#: :func:`_trlyap` solves blocks of at most this many rows and columns by one LAPACK
+#: ``dtrsyl`` call each (the rest of its work is matrix products).
+TRLYAP_LEAF = 64
+
+
+class _ScaledSolve(Exception):
+    """A ``dtrsyl`` block scaled its solution down to avoid overflow (``scale < 1``)."""
+
+
+def _trsyl_block(A: np.ndarray, B: np.ndarray, D: np.ndarray) -> None:
+    """``A^T Y + Y B = D`` for upper quasi-triangular ``A``, ``B`` by ``dtrsyl``, into ``D``."""
+    (trsyl,) = scipy.linalg.get_lapack_funcs(("trsyl",), (A,))
+    Y, scale, info = trsyl(A, B, D, trana="T", tranb="N", isgn=1)
     if info < 0:
         raise ValueError(f"dtrsyl: illegal argument {-info}")
-    # info = 1: eigenvalues of T_s and -T_s close (A_s near marginal): perturbed solution,
-    # left to the re-check like the solver's warning
-    return Z @ (Y / scale) @ Z.T
+    if scale != 1.0:
+        raise _ScaledSolve
+    D[...] = Y
+
+
+def _quasi_split(T: np.ndarray, a: int, b: int) -> int:
+    """A split point of rows ``a:b`` of the quasi-triangular ``T`` that keeps its 2 x 2 blocks whole."""
+    m = (a + b) // 2
+    return m + 1 if T[m, m - 1] != 0.0 else m
+
+
+def _trsyl(A: np.ndarray, B: np.ndarray, D: np.ndarray, a0: int, a1: int, b0: int, b1: int) -> None:
+    """``A_aa^T Y + Y B_bb = D`` (``A_aa = A[a0:a1, a0:a1]``, ``B_bb = B[b0:b1, b0:b1]``, upper
+    quasi-triangular), in place of ``D``: the larger side split in two, the half solved
+    first folded into the other half's right-hand side by one matrix product."""
+    if a1 - a0 <= TRLYAP_LEAF and b1 - b0 <= TRLYAP_LEAF:
+        _trsyl_block(A[a0:a1, a0:a1], B[b0:b1, b0:b1], D)
+    elif b1 - b0 >= a1 - a0:
+        m = _quasi_split(B, b0, b1)
+        D1, D2 = D[:, : m - b0], D[:, m - b0 :]
+        _trsyl(A, B, D1, a0, a1, b0, m)
+        D2 -= D1 @ B[b0:m, m:b1]
+        _trsyl(A, B, D2, a0, a1, m, b1)
+    else:
+        m = _quasi_split(A, a0, a1)
+        D1, D2 = D[: m - a0], D[m - a0 :]
+        _trsyl(A, B, D1, a0, m, b0, b1)
+        D2 -= A[a0:m, m:a1].T @ D1
+        _trsyl(A, B, D2, m, a1, b0, b1)
+
+
+def _trlyap(T: np.ndarray, C: np.ndarray, a: int, b: int) -> None:
+    """``T_aa^T Y + Y T_aa = C`` (``T_aa = T[a:b, a:b]`` upper quasi-triangular, ``C``
+    symmetric), in place of ``C``.
+
+    Recursive Bartels-Stewart: with ``T_aa = [[T1, T12], [0, T2]]`` (split between 2 x 2
+    blocks), ``T1^T Y1 + Y1 T1 = C1``, then ``T1^T Y12 + Y12 T2 = C12 - Y1 T12`` (a Sylvester
+    equation, :func:`_trsyl`), ``Y21 = Y12^T``, then ``T2^T Y2 + Y2 T2 = C2 - T12^T Y12 -
+    Y21 T12``; blocks of at most :data:`TRLYAP_LEAF` rows go to ``dtrsyl``.  The same
+    substitution as one ``dtrsyl`` call on the whole equation, ordered so that nearly all
+    of the O(k^3) work is matrix products (BLAS level 3, and numpy releases the GIL for
+    them): about 4x faster at 600 rows (docs/theory.md 15.7).  Raises :class:`_ScaledSolve`
+    when a block needs ``dtrsyl``'s overflow scaling (the caller then solves the whole
+    equation in one call, which scales consistently).
+    """
+    if b - a <= TRLYAP_LEAF:
+        _trsyl_block(T[a:b, a:b], T[a:b, a:b], C)
+        return
+    m = _quasi_split(T, a, b)
+    j = m - a
+    C1, C12, C21, C2 = C[:j, :j], C[:j, j:], C[j:, :j], C[j:, j:]
+    _trlyap(T, C1, a, m)
+    T12 = T[a:m, m:b]
+    C12 -= C1 @ T12
+    _trsyl(T, T, C12, a, m, m, b)
+    C21[...] = C12.T
+    S = T12.T @ C12
+    C2 -= S + S.T
+    _trlyap(T, C2, m, b)
 
 
 def eigenvector_certificate(

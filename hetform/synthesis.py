@@ -977,8 +977,8 @@ class _System:
                 if not valid and isinstance(key, frozenset):
                     self.mark_cert_ill(key)
             if not valid and schur is not None:  # the pencil's Schur form: no second one
-                valid = bool(lyapunov_certificate(A0, schur=schur, solved=solved).valid)
-            ok = valid or bool(lyapunov_certificate(A0).valid)
+                valid = lyapunov_certificate(A0, schur=schur, solved=solved, margin=False).valid
+            ok = valid or lyapunov_certificate(A0, margin=False).valid
         if cache is not None:
             cache[key] = (a, ok)
         self.alpha_const = max(self.alpha_const, a)
@@ -1099,11 +1099,9 @@ class _System:
                 if ill:
                     self.mark_ill(key)
             if pe is None and (ill or self.skip_eig(key)) and SCHUR_PENCIL:
-                # ahead: the re-checks at the range's ends, and those of _stable_below when
-                # no crossing lies below lo (its range's end, and the log-midpoint of the
-                # part below lo, as _eig_level_set computes it)
-                low = lo * BELOW_RANGE
-                ahead = ((lo, hi), (low, math.sqrt(low * lo)))
+                # ahead: the re-checks at the range's ends, and that of _stable_below (its
+                # range's lower end: with no crossing below lo, the only one it needs)
+                ahead = ((lo, hi), (lo * BELOW_RANGE,))
                 pe = _PencilSchur.make_schur(b.A0, b.A1, k, ahead=ahead)
             self.pencil = pe
         if self.pencil is None:
@@ -1717,14 +1715,19 @@ def _eig_level_set(
     tangency (``|Re ds/dk|`` below :data:`TANGENT_RTOL` of ``|ds/dk|``), a crossing
     that neither passes the residual nor brackets a root, a crossing at ``k_r``, or
     a negative count.  With a Schur form (:class:`_PencilSchur`) the classification is
-    re-checked by dense eigenvalues (with the margin of :func:`_eps`) at ``lo``, ``hi``
-    and every segment's log-midpoint, and a disagreement returns None too (a crossing
+    re-checked by dense eigenvalues (with the margin of :func:`_eps`) at one point of
+    every segment at least: ``lo`` and ``hi`` for the segments they lie in, the
+    log-midpoint for every other segment; a disagreement returns None too (a crossing
     the sweep missed, or an end set by the margin rather than by an eigenvalue
-    crossing).  Parts of the range that an earlier call on the same pencil, margin and
-    ``const`` re-checked (the test below the range after the range itself) were sampled
-    then: a segment is sampled at the log-midpoint of its longest part outside them, and
-    a range end inside them is not sampled again.  ``const`` is the spectral abscissa of the gain-independent blocks
-    (stable set empty unless ``const < -r``).
+    crossing).  The counts are propagated from ``k_r`` outwards, so a missed crossing
+    that changes the count shows at the range end on its side; the samples inside
+    catch a missed pair whose window they fall in.  ``k_r``'s own classification (the
+    form's eigenvalues) is the counts' anchor, not a sample.  Parts of the range that
+    an earlier call on the same pencil, margin and ``const`` re-checked (the test below
+    the range after the range itself) were sampled then: a segment is sampled at the
+    log-midpoint of its longest part outside them, and a range end inside them is not
+    sampled again (nor one on a crossing).  ``const`` is the spectral abscissa of the
+    gain-independent blocks (stable set empty unless ``const < -r``).
     """
     if not const + r < 0:
         return ()
@@ -1775,24 +1778,26 @@ def _eig_level_set(
     if isinstance(pe, _PencilSchur):
         # the frequency sweep of an ill-conditioned block is re-checked: the classification
         # (with the stability margin of _eps, as the level set classifies) at both ends of
-        # the range and every segment's log-midpoint, by dense eigenvalues -- only on the
-        # parts of the range that no earlier call on this pencil with the same margin
-        # re-checked (same crossings and counts: those parts were sampled then)
+        # the range and in every other segment at its log-midpoint, by dense eigenvalues --
+        # only on the parts of the range that no earlier call on this pencil with the same
+        # margin re-checked (same crossings and counts: those parts were sampled then)
         bounds = [lo, *ks, hi]
         done = pe._verified.setdefault((r, const), [])
-        pts: list[tuple[float, int | None]] = [
-            (x, None) for x in (lo, hi) if not any(va <= x <= vb for va, vb in done)
-        ]
+        at_ends = [
+            x
+            for x in (lo, hi)
+            if not any(va <= x <= vb for va, vb in done)
+            and not any(abs(x - k) <= 1e-6 * k for k in ks)
+        ]  # a range end on a crossing: either side's classification, so no sample
+        pts: list[tuple[float, int | None]] = [(x, None) for x in at_ends]
+        sampled = {sum(1 for k in ks if k < x) for x in at_ends}
         for i in range(len(stable)):
+            if i in sampled:
+                continue  # a range end lies in it (and not in an earlier call's parts)
             rest = _uncovered(bounds[i], bounds[i + 1], done)
             if rest:  # the log-midpoint of the segment's longest part not sampled before
                 a, b = max(rest, key=lambda p: p[1] / p[0])
                 pts.append((math.sqrt(a * b), i))
-        pts = [
-            (x, seg)
-            for x, seg in pts
-            if seg is not None or not any(abs(x - k) <= 1e-6 * k for k in ks)
-        ]  # a range end on a crossing: either side's classification
         pe.alphas([x for x, _ in pts])  # independent dense problems: on several threads
         for x, seg in pts:
             if seg is None:

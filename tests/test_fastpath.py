@@ -8,6 +8,7 @@ orthonormal one, and whole syntheses with the fast path against the dense level 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import networkx as nx
 import numpy as np
@@ -425,6 +426,87 @@ def test_lyapunov_on_a_given_schur_form_matches_the_solver():
     assert not mismatch.valid and any("Lyapunov solver failed" in r for r in mismatch.check.reasons)
 
 
+def _quasi_triangular(rng: np.random.Generator, n: int, pairs: Sequence[int]) -> np.ndarray:
+    """An upper quasi-triangular, stable ``T`` with 2 x 2 blocks (complex pairs) at rows ``pairs``."""
+    T = np.triu(rng.normal(size=(n, n)) / math.sqrt(n), 1) * 3.0
+    T[np.diag_indices(n)] = rng.uniform(-4.0, -0.5, n)
+    for i in pairs:
+        a, w = -rng.uniform(0.5, 3.0), rng.uniform(0.5, 5.0)
+        T[i : i + 2, i : i + 2] = [[a, w], [-w * rng.uniform(0.3, 2.0), a]]
+    return T
+
+
+@pytest.mark.parametrize("leaf", [3, 64])
+def test_recursive_lyapunov_solve_matches_an_independent_solve(monkeypatch, leaf):
+    # T^T Y + Y T = C by the recursive Bartels-Stewart (dynamics._trlyap) = the Kronecker
+    # form (I (x) T^T + T^T (x) I) vec Y = vec C solved densely (small n), and = one dtrsyl
+    # call on the whole equation (n = 200); 2 x 2 blocks sit exactly where a plain halving
+    # would split them, so the split must move
+    import scipy.linalg
+
+    from hetform import dynamics as dyn
+
+    monkeypatch.setattr(dyn, "TRLYAP_LEAF", leaf)
+    rng = np.random.default_rng(11)
+    n = 24 if leaf == 3 else 200
+    mids = {n // 2 - 1, n // 4 - 1, (n // 2 + n) // 2 - 1, 3, 8}
+    T = _quasi_triangular(rng, n, sorted(mids))
+    C = rng.normal(size=(n, n))
+    C = C + C.T
+    Y = C.copy()
+    dyn._trlyap(T, Y, 0, n)
+    if n <= 30:
+        K = np.kron(np.eye(n), T.T) + np.kron(T.T, np.eye(n))
+        ref = np.linalg.solve(K, C.reshape(-1, order="F")).reshape((n, n), order="F")
+    else:
+        ref, scale, info = scipy.linalg.lapack.dtrsyl(T, T, C, trana="T", tranb="N")
+        assert scale == 1.0 and info == 0
+    np.testing.assert_allclose(Y, ref, rtol=1e-9, atol=1e-11 * np.abs(ref).max())
+    assert np.abs(T.T @ Y + Y @ T - C).max() <= 1e-11 * np.abs(C).max() * n
+    # through the certificate: same P as scipy's own solver
+    Z = scipy.linalg.qr(rng.normal(size=(n, n)))[0]
+    A = Z @ T @ Z.T
+    got = lyapunov_certificate(A, schur=(T, Z))
+    own = lyapunov_certificate(A)
+    assert got.valid and own.valid
+    np.testing.assert_allclose(got.P, own.P, rtol=1e-8, atol=1e-10 * np.abs(own.P).max())
+
+
+def test_recursive_lyapunov_falls_back_to_one_call_when_a_block_is_scaled(monkeypatch):
+    # a block that needs dtrsyl's overflow scaling (simulated) sends the whole equation to one
+    # dtrsyl call, which scales consistently: the same P
+    import scipy.linalg
+
+    from hetform import dynamics as dyn
+
+    rng = np.random.default_rng(12)
+    n = 150
+    T = _quasi_triangular(rng, n, [10, 74, 100])
+    Z = scipy.linalg.qr(rng.normal(size=(n, n)))[0]
+    ref = dyn._lyapunov_on_schur((T, Z), 0.0, np.eye(n))
+    calls = []
+
+    def scaled(A, B, D):
+        calls.append(A.shape)
+        raise dyn._ScaledSolve
+
+    monkeypatch.setattr(dyn, "_trsyl_block", scaled)
+    got = dyn._lyapunov_on_schur((T, Z), 0.0, np.eye(n))
+    assert calls  # the recursion was entered and gave way
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+
+
+def test_certificate_without_margin_keeps_the_verdict_and_the_evidence():
+    rng = np.random.default_rng(13)
+    n = 40
+    A = rng.normal(size=(n, n)) / math.sqrt(n) - 2.0 * np.eye(n)
+    full, bare = lyapunov_certificate(A), lyapunov_certificate(A, margin=False)
+    assert full.valid and bare.valid and math.isfinite(full.margin) and math.isnan(bare.margin)
+    assert bare.check == full.check
+    unstable = A + 3.0 * np.eye(n)
+    assert not lyapunov_certificate(unstable, margin=False).valid
+
+
 def _two_schur_pencils():
     """Two Schur pencils (at k_r = 2) of the hidden pencil of
     :func:`test_crossing_evidence_direction_and_residual`: crossings at k = 1 (a complex
@@ -489,11 +571,12 @@ def test_schur_recheck_skips_only_segments_sampled_by_an_earlier_call(monkeypatc
     monkeypatch.setattr(syn._PencilEig, "alphas", spy)
     below = syn._eig_level_set(pe, -1.0, 0.0, 0.5e-3, 4.0)
     # segments of the second range: (5e-4, 1), sampled on (0.5, 1) before: its new part
-    # (5e-4, 0.5) at its log-midpoint, and the new range end 5e-4; (1, 4) inside: nothing
-    assert sorted(seen) == pytest.approx([0.5e-3, math.sqrt(0.5e-3 * 0.5)], rel=1e-12)
+    # holds the new range end 5e-4, its sample; (1, 4) inside the first range: nothing
+    assert seen == [0.5e-3]
     seen.clear()
     again = syn._eig_level_set(fresh, -1.0, 0.0, 0.5e-3, 4.0)
-    assert len(seen) == 4  # a fresh pencil samples both ends and both segments
+    # a fresh pencil samples both ends, one in each segment
+    assert sorted(seen) == pytest.approx([0.5e-3, 4.0], rel=1e-12)
     assert below == again
     assert below[0].low == pytest.approx(1.0, rel=1e-9) and below[0].high is None
     seen.clear()
@@ -502,6 +585,29 @@ def test_schur_recheck_skips_only_segments_sampled_by_an_earlier_call(monkeypatc
         (1.5, 2.0),
         (3.0, 9.0),
     ]
+
+
+@pytest.mark.parametrize("missed", [1.0, 5.0])
+def test_schur_recheck_catches_a_crossing_the_sweep_missed(monkeypatch, missed):
+    # crossings at 1 and 5 (stable between them, k_r = 2 inside): with either one taken out
+    # of the sweep the counts carried from k_r go wrong beyond it, the range end on that
+    # side disagrees with its dense eigenvalues, and the fast path gives way (None); the
+    # first range also samples its middle segment (1, 5), which holds neither end
+    A0, A1, pe, fresh = _two_schur_pencils()
+    seen: list[float] = []
+    orig = syn._PencilEig.alphas
+
+    def spy(self, ks):
+        seen.extend(sorted({k for k in ks if k not in self._alphas}))
+        return orig(self, ks)
+
+    monkeypatch.setattr(syn._PencilEig, "alphas", spy)
+    assert syn._eig_level_set(fresh, -1.0, 0.0, 0.5, 100.0) is not None
+    assert sorted(seen) == pytest.approx([0.5, math.sqrt(5.0), 100.0], rel=1e-9)
+    pe.crossings(0.0, 1e-9, 1e9)
+    pe._sweeps[0.0] = [(k, w) for k, w in pe._sweeps[0.0] if abs(k - missed) > 1e-6]
+    assert len(pe._sweeps[0.0]) == 1
+    assert syn._eig_level_set(pe, -1.0, 0.0, 0.5, 100.0) is None
 
 
 def test_threaded_alphas_equal_serial_ones(monkeypatch):
