@@ -1263,7 +1263,7 @@ class _PencilEig:
     _alphas: dict[float, float]
     _verified: dict[tuple[float, float], list[tuple[float, float]]]
     _pending: dict[float, tuple[Future[np.ndarray], int]]
-    _spectrum0: tuple[Future[np.ndarray], int] | None
+    _spectrum0: tuple[Future[np.ndarray], int] | np.ndarray | None
 
     def __init__(self, A0, A1, k, lam, V, lu, U, W, L, R):  # type: ignore[no-untyped-def]
         self.A0, self.A1, self.k = A0, A1, k
@@ -1273,7 +1273,7 @@ class _PencilEig:
         self._alphas = {}  # k -> alpha(A0 + k A1)
         self._verified = {}  # (r, const) -> gain ranges whose classification was re-checked
         self._pending = {}  # k -> alpha(A0 + k A1) being computed ahead (:meth:`prefetch`)
-        self._spectrum0 = None  # eigvals(A0) being computed ahead (:meth:`first_order_at_zero`)
+        self._spectrum0 = None  # eigvals(A0), computed ahead or kept (:meth:`_spectrum0_value`)
 
     def alpha(self, k: float) -> float:
         """``alpha(A0 + k A1)`` (dense eigenvalues), remembered per gain: the re-checks of
@@ -1306,8 +1306,16 @@ class _PencilEig:
         for k, f in futures.items():
             self._alphas[k] = f.result()
         for k in ahead:
+            if k not in self._pending:  # its group was cancelled below: computed here
+                self._alphas[k] = _pencil_alpha(self.A0, self.A1, k)
+                continue
             fu, i = self._pending.pop(k)
-            self._alphas[k] = _abscissa(fu.result()[i])
+            if fu.cancel():  # the worker has not started its group: all of it is done here
+                for other in [x for x, (g, _) in self._pending.items() if g is fu]:
+                    del self._pending[other]
+                self._alphas[k] = _pencil_alpha(self.A0, self.A1, k)
+            else:
+                self._alphas[k] = _abscissa(fu.result()[i])
 
     def prefetch(self, ks: Sequence[float], spectrum0: bool = False) -> bool:
         """Start the eigenvalues of :meth:`alpha` at the gains ``ks`` (and, with
@@ -1333,12 +1341,16 @@ class _PencilEig:
         return True
 
     def prefetch_groups(self, groups: Sequence[Sequence[float]], spectrum0: bool) -> bool:
-        """:meth:`prefetch` of each group of gains in turn (``spectrum0`` with the last):
-        the worker finishes the groups in this order, so a caller that needs only the
-        first waits only for it."""
+        """:meth:`prefetch` of each group of gains in turn, then (``spectrum0``) of ``A0``'s
+        spectrum alone: the worker finishes them in this order, so a caller that needs
+        only the first waits only for it, and one that reaches a later one before the
+        worker has started it computes it itself (:meth:`first_order_at_zero`,
+        :meth:`alphas`)."""
         started = False
-        for i, ks in enumerate(groups):
-            started |= self.prefetch(ks, spectrum0 and i == len(groups) - 1)
+        for ks in groups:
+            started |= self.prefetch(ks)
+        if spectrum0:
+            started |= self.prefetch((), spectrum0=True)
         return started
 
     @staticmethod
@@ -1483,7 +1495,7 @@ class _PencilEig:
             or float(np.abs(Yt @ A0).max()) > 1e-9 * n * scale * yn
         ):
             return None
-        w = np.linalg.eigvals(A0) if self._spectrum0 is None else self._spectrum0[0].result()[-1]
+        w = self._spectrum0_value()
         small = np.abs(w) <= 1e-10 * scale
         if int(np.sum(small)) != q:
             return None
@@ -1498,6 +1510,22 @@ class _PencilEig:
         if np.any(lam1 >= -1e-9 * scale):
             return None
         return True
+
+    def _spectrum0_value(self) -> np.ndarray:
+        """``eigvals(A0)``: the worker's (:meth:`prefetch`) when it has started it, else
+        computed here (the same call), and kept."""
+        got = self._spectrum0
+        if isinstance(got, np.ndarray):
+            return got
+        w = None
+        if got is not None:
+            fu, i = got
+            if not fu.cancel():  # started (or done) on the worker: its answer
+                w = fu.result()[i]
+        if w is None:  # not prefetched, or the worker has not come to it
+            w = np.linalg.eigvals(self.A0)
+        self._spectrum0 = w
+        return w
 
     def _inverse_products(self) -> tuple[np.ndarray, np.ndarray]:
         """``A(k_r)^-1 U`` (N x q) and ``W A(k_r)^-1`` (q x N), from the modal form."""
@@ -1535,42 +1563,60 @@ class _PencilEig:
 
 
 def _shifted_back_substitution(T: np.ndarray, B: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """``X[:, f, :] = (s_f I - T)^-1 B`` for upper triangular ``T`` (N x N) and every shift ``s_f``.
+    """``X[:, f, :] = (s_f I - T)^-1 B`` for upper (quasi-)triangular ``T`` (N x N) and every shift ``s_f``.
 
-    Recursive block back substitution: the rows split in halves, the lower half
-    solved first, its contribution to the upper half added by one matrix product
-    over all shifts at once (BLAS level 3), down to blocks of
-    :data:`SHIFTED_SOLVE_LEAF` rows solved row by row (vectorized over the shifts).
-    The same operations as one substitution per shift, reordered: O(N^2) per shift,
-    about 3x faster than a row-by-row sweep at N = 600 and 2,000 shifts.
+    ``T`` is either complex upper triangular or real upper quasi-triangular (a real
+    Schur form: 2 x 2 diagonal blocks for complex pairs, each solved per shift by its
+    explicit inverse), ``B`` is N x q.  Recursive block back substitution: the rows
+    split in halves (never inside a 2 x 2 block), the lower half solved first, its
+    contribution to the upper half added by one matrix product over all shifts at once
+    (BLAS level 3; for a real ``T`` a real product on the real and imaginary parts side
+    by side, half the arithmetic of a complex one), down to blocks of
+    :data:`SHIFTED_SOLVE_LEAF` rows solved row by row (vectorized over the shifts).  The
+    same operations as one substitution per shift, reordered: O(N^2) per shift, about
+    3x faster than a row-by-row sweep at N = 600 and 2,000 shifts (complex ``T``), and
+    the real form about 1.6x faster again.
     """
     n, q = B.shape
     F = len(s)
     X = np.empty((n, F, q), dtype=complex)
     X[:] = B[:, None, :]
-    Xf = X.reshape(n, F * q)
-    inv = 1.0 / (s[None, :] - np.diag(T)[:, None])  # N x F
+    # the rows as one matrix each: complex, or (real T) their real and imaginary parts
+    Xf = X.reshape(n, F * q) if np.iscomplexobj(T) else X.view(np.float64).reshape(n, 2 * F * q)
     if n:
-        _shifted_rows(T, X, Xf, inv, 0, n)
+        _shifted_rows(T, X, Xf, s, 0, n)
     return X
 
 
 def _shifted_rows(
-    T: np.ndarray, X: np.ndarray, Xf: np.ndarray, inv: np.ndarray, a: int, b: int
+    T: np.ndarray, X: np.ndarray, Xf: np.ndarray, s: np.ndarray, a: int, b: int
 ) -> None:
     """Rows ``a:b`` of :func:`_shifted_back_substitution` (in place; a module function, not
     a closure: a recursive closure is a reference cycle that keeps its arrays alive until
     the garbage collector runs, which made the 30 % benchmark peak at 1.4 GiB)."""
     if b - a <= SHIFTED_SOLVE_LEAF:
-        for i in range(b - 1, a - 1, -1):
+        i = b - 1
+        while i >= a:
+            j = i - 1 if i > a and T[i, i - 1] != 0 else i  # rows j..i: one diagonal block
             if i + 1 < b:
-                X[i] += np.tensordot(T[i, i + 1 : b], X[i + 1 : b], axes=(0, 0))
-            X[i] *= inv[i][:, None]
+                Xf[j : i + 1] += T[j : i + 1, i + 1 : b] @ Xf[i + 1 : b]
+            if j == i:
+                X[i] /= (s - T[i, i])[:, None]
+            else:  # (s I - T_jj) x = r for the 2 x 2 block, per shift
+                t11, t12, t21, t22 = T[j, j], T[j, i], T[i, j], T[i, i]
+                s1, s2 = s - t11, s - t22
+                det = (s1 * s2 - t12 * t21)[:, None]
+                r1, r2 = X[j].copy(), X[i].copy()
+                X[j] = (s2[:, None] * r1 + t12 * r2) / det
+                X[i] = (t21 * r1 + s1[:, None] * r2) / det
+            i = j - 1
         return
     m = (a + b) // 2
-    _shifted_rows(T, X, Xf, inv, m, b)
+    if T[m, m - 1] != 0:
+        m += 1  # keep a 2 x 2 block whole
+    _shifted_rows(T, X, Xf, s, m, b)
     Xf[a:m] += T[a:m, m:b] @ Xf[m:b]
-    _shifted_rows(T, X, Xf, inv, a, m)
+    _shifted_rows(T, X, Xf, s, a, m)
 
 
 class _PencilSchur(_PencilEig):
@@ -1586,12 +1632,13 @@ class _PencilSchur(_PencilEig):
     ``k_r`` is the Lyapunov one, solved on the real Schur form (:attr:`real_schur`).
     """
 
-    __slots__ = ("T", "Z", "B", "C", "real_schur", "lyapunov")
+    __slots__ = ("T", "Z", "B", "C", "real_schur", "real_BC", "lyapunov")
     T: np.ndarray
     Z: np.ndarray
     B: np.ndarray
     C: np.ndarray
     real_schur: tuple[np.ndarray, np.ndarray]
+    real_BC: tuple[np.ndarray, np.ndarray]
     lyapunov: np.ndarray | None
 
     @staticmethod
@@ -1636,6 +1683,7 @@ class _PencilSchur(_PencilEig):
         pe.real_schur = (Tr, Zr)
         pe.B = Z.conj().T @ U  # N x q
         pe.C = W @ Z  # q x N
+        pe.real_BC = (Zr.T @ U, W @ Zr)  # the same on the real form, for the batched sweep
         return pe
 
     def _solve(self, s: complex, rhs: np.ndarray) -> np.ndarray:
@@ -1647,8 +1695,13 @@ class _PencilSchur(_PencilEig):
         s = np.atleast_1d(np.asarray(s, dtype=complex))
         if len(s) <= 8:
             return np.stack([self.C @ self._solve(complex(x), self.B) for x in s])
-        X = _shifted_back_substitution(self.T, self.B, s)
-        return np.einsum("an,nwb->wab", self.C, X)
+        Tr, _ = self.real_schur
+        Br, Cr = self.real_BC
+        X = _shifted_back_substitution(Tr, Br, s)  # N x F x q
+        n, F, q = X.shape
+        # C_r X on the real and imaginary parts side by side, then back to complex
+        out = (Cr @ X.view(np.float64).reshape(n, 2 * F * q)).reshape(q, F, q, 2)
+        return np.ascontiguousarray(out.transpose(1, 0, 2, 3)).view(complex)[..., 0]
 
     def dG(self, s: complex) -> np.ndarray:
         """``G'(s) = -C (s I - T)^-2 B``."""

@@ -399,6 +399,24 @@ def test_shifted_back_substitution_matches_one_solve_per_shift():
             np.testing.assert_allclose(X[:, f, :], ref, rtol=1e-10, atol=1e-12)
 
 
+def test_shifted_back_substitution_on_a_real_quasi_triangular_form():
+    # a real Schur form's 2 x 2 blocks where a halving or a leaf would cut them: the same
+    # solutions as a dense complex solve per shift
+    rng = np.random.default_rng(14)
+    s = -0.2 + 1j * np.geomspace(1e-2, 1e2, 13)
+    leaf = syn.SHIFTED_SOLVE_LEAF
+    for n in (2, 7, leaf + 1, 150):
+        pairs = sorted({p for p in (0, n // 2 - 1, leaf - 1, 3 * n // 4 - 1, n - 2) if p >= 0})
+        pairs = [p for i, p in enumerate(pairs) if p + 1 < n and (i == 0 or p > pairs[i - 1] + 1)]
+        T = _quasi_triangular(rng, n, pairs)
+        assert np.count_nonzero(np.diag(T, -1)) == len(pairs) > 0
+        B = rng.normal(size=(n, 2))
+        X = syn._shifted_back_substitution(T, B, s)
+        for f, x in enumerate(s):
+            ref = np.linalg.solve(x * np.eye(n) - T, B)
+            np.testing.assert_allclose(X[:, f, :], ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
+
+
 def test_lyapunov_on_a_given_schur_form_matches_the_solver():
     # P from dtrsyl on the caller's real Schur form = scipy's solver's P (non-normal A, with
     # and without a shift and a right-hand side); a Schur form of another matrix gives a P
@@ -669,6 +687,8 @@ def test_prefetched_eigenvalues_and_lyapunov_solve_are_the_ones_computed_later(m
         return orig(A0_, A1_, k)
 
     monkeypatch.setattr(syn, "_pencil_alpha", spy)
+    for fu, _ in list(pe._pending.values()):
+        fu.result()  # the worker has done them (a group it has not started is done here)
     ks = [1e-6, 1e-3, 0.5, 3.0, 1e3]
     pe.alphas(ks)
     assert sorted(computed) == [0.5, 3.0]  # only the gains nobody started
@@ -687,6 +707,41 @@ def test_prefetched_eigenvalues_and_lyapunov_solve_are_the_ones_computed_later(m
     # a solution that is not one is rejected by the same re-check
     wrong = lyapunov_certificate(A, schur=pe.real_schur, solved=-pe.lyapunov)
     assert not wrong.valid
+
+
+def test_prefetch_the_worker_has_not_started_is_computed_by_the_caller(monkeypatch):
+    # the worker busy elsewhere: a prefetched group and A0's spectrum that it has not come to
+    # are cancelled and computed on the calling thread (the same call, so the same bits)
+    # instead of waited for; the worker then does nothing more for this pencil
+    import threading
+
+    monkeypatch.setattr(syn, "RECHECK_THREADS", 2)
+    monkeypatch.setattr(syn, "RECHECK_THREADS_MIN", 10)
+    syn._forget_workers()
+    A0, A1, _, plain = _two_schur_pencils()
+    gate = threading.Event()
+    pool = syn._workers()
+    assert pool is not None
+    busy = pool.submit(gate.wait, 30.0)
+    try:
+        pe = syn._PencilSchur.make_schur(A0, A1, 2.0, ahead=((1e-3, 1e3), (1e-6,)))
+        assert pe is not None
+        futures = {id(fu): fu for fu, _ in pe._pending.values()}
+        assert len(futures) == 2 and isinstance(pe._spectrum0, tuple)
+        pe.alphas([1e-6])  # the second group: not started, so cancelled and done here
+        assert 1e-6 in pe._alphas and list(pe._pending) == [1e-3, 1e3]
+        w = pe._spectrum0_value()
+        assert isinstance(pe._spectrum0, np.ndarray) and pe._spectrum0_value() is w
+        assert np.array_equal(w, np.linalg.eigvals(A0))
+        assert pe._alphas[1e-6] == plain.alpha(1e-6) == syn._alpha(A0 + 1e-6 * A1)
+        pe.alphas([1e-3, 1e3])  # the first group, cancelled as well
+        assert all(fu.cancelled() for fu in futures.values())
+        for k in (1e-3, 1e3):
+            assert pe._alphas[k] == syn._alpha(A0 + k * A1)
+    finally:
+        gate.set()
+        busy.result()
+    assert not busy.cancelled()
 
 
 def test_synthesis_with_workers_equals_serial_synthesis(monkeypatch):
