@@ -873,9 +873,11 @@ def lyapunov_certificate(
     schur : (T, Z), optional
         A real Schur form ``A = Z T Z^T`` that the caller already has (``Z``
         orthogonal, ``T`` quasi-triangular; of ``A`` to within rounding): the
-        equation is then solved on it, ``T_s^T Y + Y T_s = -Z^T Q Z`` by LAPACK
-        ``dtrsyl`` and ``P = Z Y Z^T``, without the solver's own Schur decomposition
-        (the dominant O(k^3) cost).  The re-check is the same, against ``A`` itself.
+        equation is then solved on it, ``T_s^T Y + Y T_s = -Z^T Q Z`` by a recursive
+        Bartels-Stewart substitution (:func:`_trlyap`: matrix products, with LAPACK
+        ``dtrsyl`` on blocks of at most :data:`TRLYAP_LEAF` rows) and ``P = Z Y Z^T``,
+        without the solver's own Schur decomposition (the dominant O(k^3) cost).  The
+        re-check is the same, against ``A`` itself.
     solved : ndarray, optional
         :func:`lyapunov_on_schur` of ``schur``, already computed by the caller (for
         ``shift = 0`` and ``Q = I``; ignored otherwise): used instead of solving
@@ -922,8 +924,9 @@ def lyapunov_certificate(
     )
     solver_error = None
     if schur is not None:
-        method = "LAPACK dtrsyl on the given real Schur form of A" + (
-            f" (shift {shift:g}, right-hand side -Q)" if shift or Q is not None else ""
+        method = (
+            "recursive Bartels-Stewart (LAPACK dtrsyl blocks) on the given real Schur form of A"
+            + (f" (shift {shift:g}, right-hand side -Q)" if shift or Q is not None else "")
         )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
