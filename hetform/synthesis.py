@@ -1288,7 +1288,8 @@ class _PencilEig:
         are independent, so the answers do not depend on the order they finish in).  Every
         gain is handed to the workers (:func:`_workers`); the calling thread computes,
         last first and one at a time, those that no worker has started, then collects
-        the rest, and last the ones :meth:`prefetch` started earlier."""
+        the rest, and last the ones :meth:`prefetch` queued earlier (computing here those
+        of a group that no worker has started yet)."""
         todo = sorted({k for k in ks if k not in self._alphas})
         ahead = [k for k in todo if k in self._pending]  # collected last: they may still run
         todo = [k for k in todo if k not in self._pending]
@@ -1575,7 +1576,7 @@ def _shifted_back_substitution(T: np.ndarray, B: np.ndarray, s: np.ndarray) -> n
     :data:`SHIFTED_SOLVE_LEAF` rows solved row by row (vectorized over the shifts).  The
     same operations as one substitution per shift, reordered: O(N^2) per shift, about
     3x faster than a row-by-row sweep at N = 600 and 2,000 shifts (complex ``T``), and
-    the real form about 1.6x faster again.
+    the real form about 1.3x faster again.
     """
     n, q = B.shape
     F = len(s)
@@ -1625,8 +1626,9 @@ class _PencilSchur(_PencilEig):
     For a block whose eigenvectors are too ill-conditioned for the modal form
     (above :data:`FAST_COND_LIMIT`; docs/theory.md 15.7): ``Z`` is unitary, so
     ``G(s) = C (s I - T)^-1 B`` (``C = W Z``, ``B = Z^H U``) is as accurate as a
-    backward-stable solve with ``s I - A(k_r)``, at O(N^2) per frequency (a batched
-    back substitution over the frequency grid) instead of O(N).  ``lam`` is the
+    backward-stable solve with ``s I - A(k_r)``, at O(N^2) per frequency instead of
+    O(N): one frequency at a time on the complex form, the frequency grid by a batched
+    back substitution on the real form (:attr:`real_schur`, :attr:`real_BC`).  ``lam`` is the
     diagonal of ``T``; there are no eigenvectors (``V`` is None): the null spaces of
     :meth:`first_order_at_zero` come from triangular solves, and the certificate at
     ``k_r`` is the Lyapunov one, solved on the real Schur form (:attr:`real_schur`).
