@@ -130,10 +130,17 @@ def _tables(rep: FileReport, console: Console) -> None:
         console.print(t)
     inf = rep.infinitesimal
     if inf is not None:
-        sv = ", ".join(f"{x:.3g}" for x in inf.singular_values[-3:])
+        # the dense SVD's tail, or the sparse estimates of a construction (as in the JSON)
+        tail = inf.singular_values[-3:] if inf.method == "svd" else inf.smallest_singular_values
+        sv = (
+            "smallest singular values " + ", ".join(f"{x:.3g}" for x in tail)
+            if tail
+            else "singular values not computed"
+        )
+        how = "" if inf.method == "svd" or not tail else f" by {inf.singular_value_method}"
         console.print(
-            f"rank at the target shape: {inf.rank}/{inf.required_rank} (smallest singular "
-            f"values {sv}; tolerance {inf.rank_tol:g} x largest)",
+            f"rank at the target shape: {inf.rank}/{inf.required_rank} ({sv}{how}; "
+            f"tolerance {inf.rank_tol:g} x largest)",
             highlight=False,
             markup=False,
         )

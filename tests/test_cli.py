@@ -179,6 +179,29 @@ def test_check_json_all_certified_exits_0(in_root):
     assert [f["status"] for f in json.loads(r.stdout)["files"]] == ["certified"] * 2
 
 
+def test_check_text_shows_the_singular_values_of_the_json(tmp_path, monkeypatch):
+    # above the dense limit (lowered here) the rank comes from the construction and the
+    # smallest singular values from sparse estimates: the text line shows those (it once
+    # showed an empty list, the dense SVD's tail, which is not computed there), as the JSON
+    # does; and the dense path's line shows the SVD's tail
+    import hetform.check as check_mod
+
+    monkeypatch.setattr(check_mod, "DENSE_RANK_AGENTS", 10)
+    out = tmp_path / "big.yaml"
+    r = invoke("generate", "--agents", 30, "--seed", 5, "--no-certify", "-o", out)
+    assert r.exit_code == 0, r.output
+    doc = json.loads(invoke("check", "-f", "json", out).stdout)["files"][0]["rigidity"]
+    assert doc["rank_method"] == "construction" and doc["smallest_singular_values"]
+    line = next(x for x in invoke("check", out).stdout.splitlines() if x.startswith("rank at"))
+    want = ", ".join(f"{x:.3g}" for x in doc["smallest_singular_values"])
+    assert f"smallest singular values {want} by {doc['singular_value_method']};" in line
+    small = ROOT / "specs" / "six-agents.yaml"
+    doc = json.loads(invoke("check", "-f", "json", small).stdout)["files"][0]["rigidity"]
+    line = next(x for x in invoke("check", small).stdout.splitlines() if x.startswith("rank at"))
+    want = ", ".join(f"{x:.3g}" for x in doc["smallest_singular_values"])
+    assert doc["rank_method"] == "svd" and f"smallest singular values {want};" in line
+
+
 # ===================================================================== as a process
 def _run_module(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
