@@ -127,6 +127,10 @@ FAST_COND_LIMIT = 1e13
 #: Above that limit, the crossings from a complex Schur form (:class:`_PencilSchur`)
 #: instead of the full level-set grid (False: the grid, as before; for cross-checks).
 SCHUR_PENCIL = True
+#: A gain-independent block of more than :data:`FAST_BLOCK` coordinates certified without an
+#: eigendecomposition takes its spectral abscissa and its Lyapunov certificate from one real
+#: Schur form (False: eigenvalues, then the Lyapunov solver's own form; for cross-checks).
+SCHUR_CERTIFICATE = True
 #: Rows per leaf of the recursive shifted back substitution (:func:`_shifted_back_substitution`).
 SHIFTED_SOLVE_LEAF = 32
 #: Threads for the Schur path's independent dense eigenvalue re-checks (the machine's
@@ -942,7 +946,9 @@ class _System:
         coordinates is certified from its eigenvectors
         (:func:`hetform.dynamics.eigenvector_certificate`, re-checked) before the
         Lyapunov solver is tried; with a Schur-form hint (:class:`_PencilSchur`) the
-        Lyapunov equation is solved on that form first.  Once an eigenvector certificate
+        Lyapunov equation is solved on that form first, and without any hint a large
+        block to certify gets one real Schur form for its abscissa and its certificate
+        (:data:`SCHUR_CERTIFICATE`).  Once an eigenvector certificate
         fails, blocks grown from that block (:attr:`_Structure.cert_ill`) are not given an
         eigendecomposition for it again: their eigenvectors are no better conditioned
         (docs/theory.md 15.7), and it only decides which certificate is tried first.
@@ -966,7 +972,18 @@ class _System:
             and not (isinstance(key, frozenset) and (self.skip_eig(key) or self.skip_cert(key)))
         ):
             lam, V = np.linalg.eig(A0)
-        a = _alpha(A0) if lam is None else float(np.max(lam.real))
+        a: float | None = None
+        if lam is None and certify and A0.shape[0] > FAST_BLOCK and SCHUR_CERTIFICATE:
+            # no eigendecomposition to certify from: one real Schur form gives both the
+            # spectral abscissa (the largest diagonal entry: LAPACK standardizes the 2 x 2
+            # blocks of a complex pair to equal diagonal entries, their real part) and the
+            # Lyapunov certificate, instead of eigenvalues and then the solver's own form
+            Tr, Zr = scipy.linalg.schur(A0, output="real")
+            if np.isfinite(Tr).all() and np.isfinite(Zr).all():
+                schur, solved = (Tr, Zr), None
+                a = float(np.max(np.diag(Tr)))
+        if a is None:
+            a = _alpha(A0) if lam is None else float(np.max(lam.real))
         ok = a < -_eps(A0) if A0.size else True
         if A0.size and not ok:
             a = max(a, 0.0) if a > -_eps(A0) else a

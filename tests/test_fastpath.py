@@ -744,6 +744,44 @@ def test_prefetch_the_worker_has_not_started_is_computed_by_the_caller(monkeypat
     assert not busy.cancelled()
 
 
+def test_schur_certificate_of_a_constant_block_matches_eigenvalues_and_the_solver(monkeypatch):
+    # certify_steps at the synthesized gains with the sinks' eigendecompositions skipped
+    # (as for ill-conditioned ones): a constant block's abscissa from one real Schur form
+    # (its diagonal) and its certificate on that form = eigenvalues and the Lyapunov
+    # solver's own form, step by step; and it is the path taken
+    import scipy.linalg
+
+    f = grow(80, seed=3, interconnection_share=0.7)
+    p, mo = f.sketch(), merge_order(f)
+    gains = [float(g) for g in syn.synthesize(f, p, mo, margins=False).gains]
+    monkeypatch.setattr(syn, "FAST_BLOCK", 30)
+    monkeypatch.setattr(syn._System, "skip_eig", lambda self, key: True)
+    calls: list[int] = []
+    orig = scipy.linalg.schur
+
+    def spy(a, *args, **kw):
+        calls.append(np.shape(a)[0])
+        return orig(a, *args, **kw)
+
+    monkeypatch.setattr(scipy.linalg, "schur", spy)
+    new = syn.certify_steps(f, p, mo, gains)
+    assert any(n > 30 for n in calls)
+    monkeypatch.setattr(syn, "SCHUR_CERTIFICATE", False)
+    old = syn.certify_steps(f, p, mo, gains)
+    assert sum(s.certified for s in new) >= 20
+    for a, b in zip(new, old):
+        assert a.certified == b.certified
+        assert a.spectral_abscissa == pytest.approx(b.spectral_abscissa, rel=1e-8, abs=1e-12)
+    # the diagonal of the standardized real Schur form: the eigenvalues' real parts
+    rng = np.random.default_rng(15)
+    A = rng.normal(size=(60, 60))
+    T, _ = orig(A, output="real")
+    assert np.count_nonzero(np.diag(T, -1)) > 5
+    assert float(np.max(np.diag(T))) == pytest.approx(
+        float(np.max(np.linalg.eigvals(A).real)), rel=1e-12
+    )
+
+
 def test_synthesis_with_workers_equals_serial_synthesis(monkeypatch):
     # the whole Schur path (every eigendecomposition treated as ill-conditioned) with a worker
     # thread and without: the same steps, bit for bit
