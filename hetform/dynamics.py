@@ -1028,8 +1028,10 @@ def _trsyl_block(A: np.ndarray, B: np.ndarray, D: np.ndarray) -> None:
     D[...] = Y
 
 
-def _quasi_split(T: np.ndarray, a: int, b: int) -> int:
-    """A split point of rows ``a:b`` of the quasi-triangular ``T`` that keeps its 2 x 2 blocks whole."""
+def quasi_triangular_split(T: np.ndarray, a: int, b: int) -> int:
+    """A split point of rows ``a:b`` (``b - a >= 3``) of the quasi-triangular ``T`` that keeps
+    its 2 x 2 blocks whole: the middle, or one row below it when a block straddles it (also
+    used by :func:`hetform.synthesis._shifted_back_substitution`)."""
     m = (a + b) // 2
     return m + 1 if T[m, m - 1] != 0.0 else m
 
@@ -1041,13 +1043,13 @@ def _trsyl(A: np.ndarray, B: np.ndarray, D: np.ndarray, a0: int, a1: int, b0: in
     if a1 - a0 <= TRLYAP_LEAF and b1 - b0 <= TRLYAP_LEAF:
         _trsyl_block(A[a0:a1, a0:a1], B[b0:b1, b0:b1], D)
     elif b1 - b0 >= a1 - a0:
-        m = _quasi_split(B, b0, b1)
+        m = quasi_triangular_split(B, b0, b1)
         D1, D2 = D[:, : m - b0], D[:, m - b0 :]
         _trsyl(A, B, D1, a0, a1, b0, m)
         D2 -= D1 @ B[b0:m, m:b1]
         _trsyl(A, B, D2, a0, a1, m, b1)
     else:
-        m = _quasi_split(A, a0, a1)
+        m = quasi_triangular_split(A, a0, a1)
         D1, D2 = D[: m - a0], D[m - a0 :]
         _trsyl(A, B, D1, a0, m, b0, b1)
         D2 -= A[a0:m, m:a1].T @ D1
@@ -1071,7 +1073,7 @@ def _trlyap(T: np.ndarray, C: np.ndarray, a: int, b: int) -> None:
     if b - a <= TRLYAP_LEAF:
         _trsyl_block(T[a:b, a:b], T[a:b, a:b], C)
         return
-    m = _quasi_split(T, a, b)
+    m = quasi_triangular_split(T, a, b)
     j = m - a
     C1, C12, C21, C2 = C[:j, :j], C[:j, j:], C[j:, :j], C[j:, j:]
     _trlyap(T, C1, a, m)

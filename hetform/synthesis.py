@@ -65,6 +65,7 @@ from hetform.dynamics import (
     eigenvector_certificate,
     lyapunov_certificate,
     lyapunov_on_schur,
+    quasi_triangular_split,
     stability,
     stability_threshold,
 )
@@ -1629,9 +1630,7 @@ def _shifted_rows(
                 X[i] = (t21 * r1 + s1[:, None] * r2) / det
             i = j - 1
         return
-    m = (a + b) // 2
-    if T[m, m - 1] != 0:
-        m += 1  # keep a 2 x 2 block whole
+    m = quasi_triangular_split(T, a, b)
     _shifted_rows(T, X, Xf, s, m, b)
     Xf[a:m] += T[a:m, m:b] @ Xf[m:b]
     _shifted_rows(T, X, Xf, s, a, m)
