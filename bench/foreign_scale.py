@@ -4,7 +4,7 @@ Run ``python bench/foreign_scale.py`` (``--quick``: 2,000 and 5,000 agents only;
 ``--sizes 5000,10000``; ``--skip-over N`` to leave out larger sizes).  Prints a
 Markdown table on stdout.  Measurements, not tests.
 
-Each case runs :func:`hetform.check.check_formation` in its own Python process
+Each case runs :func:`hetform.analyses.check.check_formation` in its own Python process
 (``--worker``), so a crash, an internal error or a hang is recorded as such and the
 peak resident memory (``ru_maxrss``) is the case's own.  Cases:
 
@@ -148,7 +148,7 @@ def reference_blocks(f, p: np.ndarray, k: np.ndarray) -> dict[str, Any]:  # type
 
 
 def worker(family: str, n: int, gains: bool) -> dict[str, Any]:
-    from hetform.check import check_formation
+    from hetform.analyses.check import check_formation
 
     f = _formation(family, n, gains)
     setup = _mib()

@@ -18,8 +18,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from naive_gains import naive_gains  # noqa: E402
 
-from hetform.generate import grow  # noqa: E402
-from hetform.structure import merge_order  # noqa: E402
+from hetform.analyses.generate import grow  # noqa: E402
+from hetform.geometry.structure import merge_order  # noqa: E402
 from hetform.synthesis import synthesize  # noqa: E402
 
 

@@ -4,7 +4,7 @@ At every merge step the merged sub-formation's full Jacobian is formed densely
 (:func:`hetform.dynamics.reduced_matrix` of the sub-formation: ``2n x 2n`` with a
 complete QR of the trivial motions), and its spectral abscissa ``alpha(k)`` is
 evaluated with dense eigenvalues on a log grid of
-:data:`hetform.synthesis.GRID_POINTS` gains over the search range; each change of
+:data:`hetform.synthesis.settings.GRID_POINTS` gains over the search range; each change of
 sign of ``alpha(k) + eps`` is refined by Brent's method.  The gain is then chosen
 by the same default rule as :func:`hetform.synthesis.synthesize`.  No structure
 (components, caching, exact crossing points) is used.
@@ -22,10 +22,11 @@ import time
 import numpy as np
 from scipy.optimize import brentq
 
+from hetform.core.model import Formation, make_formation
 from hetform.dynamics import reduced_matrix, stability_threshold
-from hetform.model import Formation, make_formation
-from hetform.structure import merge_order
-from hetform.synthesis import GRID_POINTS, ROOT_RTOL, SEARCH_RANGE, Interval, _default_gain
+from hetform.geometry.structure import merge_order
+from hetform.synthesis import Interval, default_gain
+from hetform.synthesis.settings import GRID_POINTS, ROOT_RTOL, SEARCH_RANGE
 
 
 def _sub(
@@ -101,7 +102,7 @@ def naive_gains(formation: Formation, budget: float | None = None) -> dict[str, 
                 ivs.append(Interval(start, end))
         if inside:
             ivs.append(Interval(start, None))
-        g = _default_gain(ivs, 1.0, lo, hi)
+        g = default_gain(ivs, 1.0, lo, hi)
         chosen.append(g)
         for k in free:
             gains[k] = g if g is not None else 1.0

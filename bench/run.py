@@ -7,7 +7,7 @@ not tests: no timing is asserted in the test suite, which never imports this fil
 Each measurement runs in its own Python process (``python bench/run.py --worker ...``),
 so its peak resident memory (``ru_maxrss``) is its own; ``setup MiB`` is the peak after
 building the input (generation is not timed), ``peak MiB`` the peak at the end.  Inputs
-are :func:`hetform.generate.grow` formations, seed 1, 30 % interconnection steps (for
+are :func:`hetform.analyses.generate.grow` formations, seed 1, 30 % interconnection steps (for
 ``simulate`` with every interconnection step certified stable, for ``check`` without,
 which only ``gains`` needs), so every row measures the same input.  ``gains`` rows are
 :data:`GAINS_CASES` (agents, interconnection share): every interconnection step
@@ -17,24 +17,24 @@ share decides the cost (see the README); ``--gains-share`` sets one share for ev
 Rows and their baselines (measured in the same run):
 
 ``check``
-    :func:`hetform.check.check_formation` (every structural verdict).  Baseline
+    :func:`hetform.analyses.check.check_formation` (every structural verdict).  Baseline
     ``naive-check``: the rigidity verdicts the naive way -- the global pebble game
     (no merge-order certificate), the dense ``m x 2n`` rigidity matrix, its dense
     singular values (rank with the same relative tolerance, smallest singular values)
     -- only the rigidity part of ``check``, so the speed-up is a lower bound.
 ``gains``
-    :func:`hetform.check.gains_formation`.  Baseline ``naive-gains``:
+    :func:`hetform.analyses.check.gains_formation`.  Baseline ``naive-gains``:
     ``bench/naive_gains.py`` (dense full Jacobian and dense eigenvalues at every merge
     step), stopped after ``--naive-budget`` seconds and extrapolated (flagged).
 ``simulate``
-    :func:`hetform.simulate.simulate`, a 1,000-run ensemble on a 100-agent formation
+    :func:`hetform.nonlinear.simulate.simulate`, a 1,000-run ensemble on a 100-agent formation
     (perturbations of 0.2 % of the diameter, ``SIM_SIGMA``), vectorized.  Baseline: the same runs one at a time
     (``vectorized=False``), on the first ``SIM_NAIVE_RUNS`` runs, extrapolated
     linearly (runs are independent; flagged).
 ``rigidity``
     Generic 2-D rigidity of the distance-only version of the same graphs (every agent
     distance-sensing, the core's second edge dropped: a Laman graph): hetform's global
-    (2,3)/(2,2) pebble game (``hetform.pebble.generic_rigidity`` without the merge
+    (2,3)/(2,2) pebble game (``hetform.geometry.pebble.generic_rigidity`` without the merge
     order), and with the merge-order certificate, against PyRigi's
     ``Graph.is_rigid()`` (optional bench dependency).
 
@@ -80,7 +80,7 @@ def _mib() -> float:
 
 def _distance_only(f):  # type: ignore[no-untyped-def]
     """The Laman graph of ``f``: every agent distance-sensing, the core's second edge dropped."""
-    from hetform.model import make_formation
+    from hetform.core.model import make_formation
 
     ids = f.ids
     pos = f.sketch()
@@ -99,11 +99,11 @@ def worker(
 
     import numpy as np
 
-    from hetform.generate import grow
+    from hetform.analyses.generate import grow
 
     out: dict[str, Any] = {}
     if kind == "check":
-        from hetform.check import check_formation
+        from hetform.analyses.check import check_formation
 
         f = grow(n, seed=1, interconnection_share=0.3, certify=False)
         setup = _mib()
@@ -117,9 +117,9 @@ def worker(
             "rank": None if inf is None else inf.rank,
         }
     elif kind == "naive-check":
-        from hetform.pebble import generic_rigidity
-        from hetform.rigidity import RANK_TOL, rigidity_matrix
-        from hetform.shape import realize
+        from hetform.geometry.pebble import generic_rigidity
+        from hetform.geometry.rigidity import RANK_TOL, rigidity_matrix
+        from hetform.geometry.shape import realize
 
         f = grow(n, seed=1, interconnection_share=0.3, certify=False)
         pos = realize(f).positions
@@ -132,7 +132,7 @@ def worker(
         dt = time.perf_counter() - t
         out = {"rank": rank, "rigid": bool(gen.rigid and rank == gen.required_rank)}
     elif kind == "gains":
-        from hetform.check import gains_formation
+        from hetform.analyses.check import gains_formation
 
         f = grow(n, seed=1, interconnection_share=gains_share, certify=True)
         setup = _mib()
@@ -160,10 +160,10 @@ def worker(
         out = {"extrapolated": bool(naive.get("extrapolated")), "measured_seconds": wall}
     elif kind in ("simulate", "naive-simulate"):
         try:
-            from hetform.simulate import perturbed_starts, simulate
+            from hetform.nonlinear.simulate import perturbed_starts, simulate
         except ImportError:  # HOOK: hetform/simulate.py (SIM) without this API
-            return {"skipped": "hetform.simulate API missing"}
-        from hetform.check import gains_formation
+            return {"skipped": "hetform.nonlinear.simulate API missing"}
+        from hetform.analyses.check import gains_formation
 
         f = grow(n, seed=1, interconnection_share=0.3, certify=True)
         grep = gains_formation(f)
@@ -198,7 +198,7 @@ def worker(
             rigid = bool(G.is_rigid())
             dt = time.perf_counter() - t
         else:
-            from hetform.pebble import generic_rigidity
+            from hetform.geometry.pebble import generic_rigidity
 
             g = (
                 f

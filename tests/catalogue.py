@@ -1,7 +1,7 @@
 """Named formations with answers derived by hand (cf. pyrigi's graphDB).
 
-Each entry builds a :class:`~hetform.model.Formation` with
-:func:`~hetform.model.make_formation`; the expected answers are stated in the
+Each entry builds a :class:`~hetform.core.model.Formation` with
+:func:`~hetform.core.model.make_formation`; the expected answers are stated in the
 tests that use them, with the derivation in a comment.
 """
 
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from hetform.model import Formation, make_formation
+from hetform.core.model import Formation, make_formation
 
 S2 = math.sqrt(2.0) / 2.0
 

@@ -1,10 +1,10 @@
-"""Formation families for differential and invariance tests, independent of hetform.generate.
+"""Formation families for differential and invariance tests, independent of hetform.analyses.generate.
 
-Every generator returns a :class:`hetform.model.Formation` built with
-:func:`hetform.model.make_formation`, with positions for every agent; unless a
+Every generator returns a :class:`hetform.core.model.Formation` built with
+:func:`hetform.core.model.make_formation`, with positions for every agent; unless a
 docstring says otherwise the constraints are derived from the positions (the
 sketch satisfies every constraint exactly, up to rounding).  Nothing here calls
-:mod:`hetform.generate` (``grow``): these formations are built from first
+:mod:`hetform.analyses.generate` (``grow``): these formations are built from first
 principles so that hetform's answers on them can be compared with references.
 
 Agent ids are ``"A0", "A1", ...`` in creation order (``transform`` keeps ids
@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from hetform.model import BEARING, DISTANCE, Formation, make_formation
+from hetform.core.model import BEARING, DISTANCE, Formation, make_formation
 
 __all__ = [
     "SEEDS",

@@ -2,7 +2,7 @@
 
 One entry per spec in ``tests/literature/``: the citation, where in the source, the stated
 claim, the properties that claim implies as hetform fields (checked by
-``tests/test_literature.py``) and how the formation was encoded. Keys of ``properties``:
+``tests/integration/test_literature.py``) and how the formation was encoded. Keys of ``properties``:
 
 * ``class``, ``generically_rigid``, ``infinitesimally_rigid``, ``minimal``: ``rigidity.*``
 * ``nontrivial_motions``: ``required_rank - rank`` at the target shape

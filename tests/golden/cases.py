@@ -1,7 +1,7 @@
 """The golden outputs: JSON of every analysis command on the shipped specs and a few grown formations.
 
 Recorded before the redesign (issue "one redesign step") moves any code, and compared
-after every move (``tests/test_golden.py``): the redesign must not change what a user
+after every move (``tests/integration/test_golden.py``): the redesign must not change what a user
 gets.  ``python -m tests.golden.cases`` writes them anew -- only when a change of output is
 intended, and said so in the commit.
 
@@ -28,7 +28,7 @@ REL = 1e-6
 ABS = 1e-9
 #: Keys whose values are timings (dropped before recording and comparing).
 TIMING = re.compile(r"time|seconds|elapsed|cost_per_run")
-#: Grown formations (hetform.generate.grow) recorded besides the shipped specs: (n, seed).
+#: Grown formations (hetform.analyses.generate.grow) recorded besides the shipped specs: (n, seed).
 GROWN = ((8, 1), (12, 2))
 
 COMMANDS = {
@@ -46,8 +46,8 @@ def specs() -> list[Path]:
 
 
 def write_grown() -> None:
-    from hetform.generate import grow
-    from hetform.writespec import formation_yaml
+    from hetform.analyses.generate import grow
+    from hetform.io.writespec import formation_yaml
 
     (HERE / "specs").mkdir(exist_ok=True)
     for n, seed in GROWN:

@@ -4,7 +4,7 @@
 #   conic
 # Stated: K3,3 (distance) with its six points on an ellipse: NOT infinitesimally rigid.
 # Encoding: x = 0.4 + 2.3 cos t, y = -0.3 + 1.1 sin t
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1}
 hetform: 1
 name: bolker-k33-ellipse
 description: >-

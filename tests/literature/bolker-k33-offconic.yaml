@@ -4,7 +4,7 @@
 #   conic
 # Stated: K3,3 (distance) with one point moved off the ellipse: infinitesimally rigid.
 # Encoding: x = 0.4 + 2.3 cos t, y = -0.3 + 1.1 sin t with W2 moved radially by 15%
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: bolker-k33-offconic
 description: >-

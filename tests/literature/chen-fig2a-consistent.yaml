@@ -6,7 +6,7 @@
 #   constraints, so the rigid formation is persistent.
 # Encoding: figure not in the source; encoded as Fig. 2(b) with the A3-A4 edge reversed (A4 -> A3), which
 #   removes the caption's conflict
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "constraint_consistent": true, "dof": {"A1": 1, "A2": 1, "A3": 0, "A4": 0}, "generically_rigid": true, "minimal": true, "persistent": true, "structure": "two-coleaders"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "constraint_consistent": true, "dof": {"A1": 1, "A2": 1, "A3": 0, "A4": 0}, "generically_rigid": true, "minimal": true, "persistent": true, "structure": "two-coleaders"}
 hetform: 1
 name: chen-fig2a-consistent
 description: >-

@@ -7,7 +7,7 @@
 #   but not persistent.
 # Encoding: the figure is not in the LaTeX source; the graph follows the caption (A3 -> A1, A2, A4; A4 ->
 #   A2) on the core A1 <-> A2, as tests/catalogue.fig2b
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "constraint_consistent": false, "generically_rigid": true, "minimal": true, "persistent": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "constraint_consistent": false, "generically_rigid": true, "minimal": true, "persistent": false}
 hetform: 1
 name: chen-fig2b-not-consistent
 description: >-

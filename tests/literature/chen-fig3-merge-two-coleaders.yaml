@@ -7,7 +7,7 @@
 #   (interconnection merging via a co-leader).
 # Encoding: n = 3 instance of the figure's graph (R3 -> R1, R3 -> R2 complete the original formation); the
 #   text says the link is R2 -> R1 but the equation has R1 -> R2, which is used
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 0, "R2": 1, "R3": 0, "R4": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "interconnection-coleader"}, "minimal": true, "persistent": true, "structure": "two-coleaders"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 0, "R2": 1, "R3": 0, "R4": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "interconnection-coleader"}, "minimal": true, "persistent": true, "structure": "two-coleaders"}
 hetform: 1
 name: chen-fig3-merge-two-coleaders
 description: >-

@@ -7,7 +7,7 @@
 #   heterogeneous persistent formation (interconnection via the leader).
 # Encoding: n = 3 instance: R2 -> R1, R2 -> R3 (distance), R3 -> R1, R3 -> R2 (bearing) is one-leader
 #   [R1]; R4 joins as in the figure
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 1, "R2": 0, "R3": 0, "R4": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "interconnection-leader"}, "minimal": true, "persistent": true, "structure": "two-coleaders"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 1, "R2": 0, "R3": 0, "R4": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "interconnection-leader"}, "minimal": true, "persistent": true, "structure": "two-coleaders"}
 hetform: 1
 name: chen-fig4-merge-one-leader
 description: >-

@@ -5,7 +5,7 @@
 # Stated: The original formation of the one-leader merge: the leader R1 has two DOF and every other
 #   agent zero (one-leader minimally heterogeneous persistent).
 # Encoding: n = 3 original formation of the Fig. 4 instance
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 2, "R2": 0, "R3": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "one-leader"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 2, "R2": 0, "R3": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "one-leader"}
 hetform: 1
 name: chen-fig4-original-one-leader
 description: >-

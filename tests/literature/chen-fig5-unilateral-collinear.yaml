@@ -7,7 +7,7 @@
 #   this position.
 # Encoding: special (collinear/tangency) position of chen-fig5-unilateral with exactly representable
 #   coordinates
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true}
 hetform: 1
 name: chen-fig5-unilateral-collinear
 description: >-

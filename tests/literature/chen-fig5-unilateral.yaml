@@ -6,7 +6,7 @@
 #   formation minimally heterogeneous persistent; the DOF of the old agents are unchanged (C1
 #   unilateral merging).
 # Encoding: Fig. 4's original one-leader formation plus R4 -> R1, R4 -> R2
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 2, "R2": 0, "R3": 0, "R4": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "unilateral"}, "minimal": true, "persistent": true, "structure": "one-leader"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 2, "R2": 0, "R3": 0, "R4": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "unilateral"}, "minimal": true, "persistent": true, "structure": "one-leader"}
 hetform: 1
 name: chen-fig5-unilateral
 description: >-

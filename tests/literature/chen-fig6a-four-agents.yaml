@@ -6,7 +6,7 @@
 #   R4 joins through R3, which has two DOF at that point (Prop. 2); R3 and R4 then keep one
 #   constraint each.
 # Encoding: intermediate formation of the worked example, constraints as printed
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 0, "R2": 0, "R3": 1, "R4": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "interconnection-leader"}, "minimal": true, "persistent": true, "structure": "two-coleaders"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 0, "R2": 0, "R3": 1, "R4": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "interconnection-leader"}, "minimal": true, "persistent": true, "structure": "two-coleaders"}
 hetform: 1
 name: chen-fig6a-four-agents
 description: >-

@@ -5,7 +5,7 @@
 # Stated: A distance agent and a bearing agent measuring each other (d12 = 5, g21 = [1,0]) form a rigid
 #   heterogeneous core, 2 = 2n-2 constraints, each agent with one DOF (two co-leaders).
 # Encoding: smallest heterogeneous rigid formation
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 1, "R2": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "two-coleaders"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 1, "R2": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "two-coleaders"}
 hetform: 1
 name: chen-sec5-core-two-agents
 description: >-

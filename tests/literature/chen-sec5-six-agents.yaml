@@ -9,7 +9,7 @@
 # Encoding: the paper's worked example; the first merge (R3) is computed with Prop. 1 in the paper but has
 #   no edge out of R3, which hetform classifies receive-only (docs/theory.md 0.4), so it is not
 #   asserted
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 0, "R2": 0, "R3": 1, "R4": 0, "R5": 1, "R6": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "interconnection-leader", "R5": "interconnection-coleader", "R6": "unilateral"}, "minimal": true, "persistent": true, "structure": "two-coleaders"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "dof": {"R1": 0, "R2": 0, "R3": 1, "R4": 0, "R5": 1, "R6": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "merge_cases": {"R4": "interconnection-leader", "R5": "interconnection-coleader", "R6": "unilateral"}, "minimal": true, "persistent": true, "structure": "two-coleaders"}
 hetform: 1
 name: chen-sec5-six-agents
 description: >-

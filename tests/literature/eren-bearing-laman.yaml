@@ -5,7 +5,7 @@
 # Stated: A bearing-only formation on a Laman graph (7 = 2n-3 edges, built by vertex additions) is
 #   bearing rigid at generic positions.
 # Encoding: Henneberg type-I construction, bearing-only
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: eren-bearing-laman
 description: >-

@@ -4,7 +4,7 @@
 # Stated: Seven = 2n-3 bearing constraints on five agents, but six of them on the four agents A-D (K4, >
 #   2*4-3 = 5) and E attached by one: NOT bearing rigid.
 # Encoding: right total count, over-braced subgraph
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "generically_rigid": false, "infinitesimally_rigid": false, "minimal": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "generically_rigid": false, "infinitesimally_rigid": false, "minimal": false}
 hetform: 1
 name: eren-bearing-overbraced
 description: >-

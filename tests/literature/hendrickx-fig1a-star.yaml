@@ -6,7 +6,7 @@
 # Stated: Agents 2, 3, 4 each keep their distance to agent 1 only: 3 < 2n-3 = 5 constraints, not rigid,
 #   hence NOT persistent.
 # Encoding: the caption's constraints only (the figure itself is not available)
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": false, "infinitesimally_rigid": false, "persistent": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": false, "infinitesimally_rigid": false, "persistent": false}
 hetform: 1
 name: hendrickx-fig1a-star
 description: >-

@@ -7,7 +7,7 @@
 #   choice of two of D's three edges leaves a rigid graph, so it is persistent although D has
 #   out-degree 3.
 # Encoding: as tests/catalogue.k4_distance_redundant, other positions
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "constraint_consistent": true, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": false, "persistent": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "constraint_consistent": true, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": false, "persistent": true}
 hetform: 1
 name: hendrickx-k4-redundant-persistent
 description: >-

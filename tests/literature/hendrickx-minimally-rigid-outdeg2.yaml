@@ -6,7 +6,7 @@
 # Stated: K4 minus an edge oriented with out-degrees 0, 1, 2, 2: minimally rigid and persistent; the DOF
 #   {2, 1, 0, 0} sum to 3 (the leader A and first follower B, which measures A).
 # Encoding: acyclic orientation B -> A, C -> A, C -> B, D -> B, D -> C
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "constraint_consistent": true, "dof": {"A": 2, "B": 1, "C": 0, "D": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-first-follower"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "constraint_consistent": true, "dof": {"A": 2, "B": 1, "C": 0, "D": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-first-follower"}
 hetform: 1
 name: hendrickx-minimally-rigid-outdeg2
 description: >-

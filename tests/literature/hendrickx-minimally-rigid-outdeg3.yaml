@@ -5,7 +5,7 @@
 # Stated: The same undirected graph oriented so that D keeps three distances (D -> A, B, C): rigid but
 #   NOT persistent (not constraint consistent).
 # Encoding: D has out-degree 3 in a minimally rigid graph
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "constraint_consistent": false, "generically_rigid": true, "minimal": true, "persistent": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "constraint_consistent": false, "generically_rigid": true, "minimal": true, "persistent": false}
 hetform: 1
 name: hendrickx-minimally-rigid-outdeg3
 description: >-

@@ -6,7 +6,7 @@
 #   (out-degree 4) keeping only D -> A and D -> B leaves E held by one edge: a non-rigid subgraph,
 #   so NOT persistent.
 # Encoding: rigid graph with redundancy whose out-degree reduction can drop a needed edge
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "constraint_consistent": false, "generically_rigid": true, "minimal": false, "persistent": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "constraint_consistent": false, "generically_rigid": true, "minimal": false, "persistent": false}
 hetform: 1
 name: hendrickx-redundant-not-persistent
 description: >-

@@ -6,7 +6,7 @@
 # Stated: The acyclic triangle B -> A, C -> A, C -> B is minimally persistent: leader A (2 DOF), first
 #   follower B (1 DOF).
 # Encoding: smallest leader-follower formation
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "dof": {"A": 2, "B": 1, "C": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-first-follower"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "dof": {"A": 2, "B": 1, "C": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-first-follower"}
 hetform: 1
 name: hendrickx-triangle-acyclic
 description: >-

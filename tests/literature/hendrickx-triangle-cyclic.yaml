@@ -6,7 +6,7 @@
 # Stated: The cyclically oriented triangle A -> B -> C -> A is minimally persistent with DOF {1, 1, 1}
 #   (three co-leaders).
 # Encoding: smallest co-leader formation
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "dof": {"A": 1, "B": 1, "C": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "three-coleaders"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "dof": {"A": 1, "B": 1, "C": 1}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "three-coleaders"}
 hetform: 1
 name: hendrickx-triangle-cyclic
 description: >-

@@ -5,7 +5,7 @@
 # Stated: A triangle with its three vertices on a line is infinitesimally flexible (generically rigid
 #   graph at a special position).
 # Encoding: collinear special position
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1}
 hetform: 1
 name: pyrigi-collinear-triangle
 description: >-

@@ -4,7 +4,7 @@
 # Where: frameworkDB.Diamond; test_is_inf_rigid, test_is_min_inf_rigid
 # Stated: K4 minus an edge on the unit square (diagonal 0-2) is minimally infinitesimally rigid.
 # Encoding: Laman graph, generic enough
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: pyrigi-diamond
 description: >-

@@ -4,7 +4,7 @@
 # Where: frameworkDB.CompleteBipartite(2, 3); test_is_inf_flexible
 # Stated: K2,3 (6 < 2n-3 = 7 edges) is infinitesimally flexible.
 # Encoding: too few edges
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": false, "infinitesimally_rigid": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": false, "infinitesimally_rigid": false}
 hetform: 1
 name: pyrigi-k23
 description: >-

@@ -7,7 +7,7 @@
 #   infinitesimally flexible; this is Dixon's first mechanism, continuously deformable (Dixon
 #   1899), so its constraints have a continuum of realizations.
 # Encoding: special position: the two axes form a conic
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "realization_continuum": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "realization_continuum": true}
 hetform: 1
 name: pyrigi-k33-dixon1
 description: >-

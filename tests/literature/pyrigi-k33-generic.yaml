@@ -5,7 +5,7 @@
 #   test_is_min_inf_rigid
 # Stated: K3,3 at PyRigi's general realization is minimally infinitesimally rigid.
 # Encoding: six points not on a conic
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: pyrigi-k33-generic
 description: >-

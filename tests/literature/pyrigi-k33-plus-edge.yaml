@@ -6,7 +6,7 @@
 # Stated: K3,3 plus the edge 0-1, parts on two parallel lines, is infinitesimally rigid (not minimally:
 #   one redundant edge).
 # Encoding: K3,3 alone is flexible here (two lines = a conic); the extra edge removes the flex
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": false}
 hetform: 1
 name: pyrigi-k33-plus-edge
 description: >-

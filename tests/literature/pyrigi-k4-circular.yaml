@@ -6,7 +6,7 @@
 # Stated: K4 on the four vertices of a square inscribed in the unit circle is infinitesimally rigid but
 #   not minimally (one redundant edge).
 # Encoding: redundant rigid
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": false}
 hetform: 1
 name: pyrigi-k4-circular
 description: >-

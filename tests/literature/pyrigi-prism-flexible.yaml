@@ -7,7 +7,7 @@
 #   continuously flexible ('a continuously flexible realization'): one non-trivial infinitesimal
 #   flex and a continuum of realizations.
 # Encoding: parallelogram mechanism
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1, "realization_continuum": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1, "realization_continuum": true}
 hetform: 1
 name: pyrigi-prism-flexible
 description: >-

@@ -4,7 +4,7 @@
 # Where: frameworkDB.ThreePrism() (general realization); test_is_inf_rigid, test_is_min_inf_rigid
 # Stated: The triangular prism at PyRigi's general realization is minimally infinitesimally rigid.
 # Encoding: lines 0-3, 1-4, 2-5 not concurrent
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: pyrigi-prism-generic
 description: >-

@@ -4,7 +4,7 @@
 # Where: frameworkDB.ThreePrism('parallel'); test_is_inf_flexible
 # Stated: The triangular prism whose three connecting bars are parallel is infinitesimally flexible.
 # Encoding: special position (bars meet at infinity)
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1}
 hetform: 1
 name: pyrigi-prism-parallel
 description: >-

@@ -4,7 +4,7 @@
 # Where: frameworkDB.Square; test_inf_flexes: len(Square().inf_flexes(include_trivial=False)) == 1
 # Stated: The 4-cycle on the unit square has exactly one non-trivial infinitesimal flex (not rigid).
 # Encoding: flexible 4-bar linkage
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": false, "infinitesimally_rigid": false, "nontrivial_motions": 1, "realization_continuum": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": false, "infinitesimally_rigid": false, "nontrivial_motions": 1, "realization_continuum": true}
 hetform: 1
 name: pyrigi-square
 description: >-

@@ -5,7 +5,7 @@
 # Stated: The wheel on a 4-cycle (rim on the unit circle, hub at the centre) is infinitesimally rigid (8
 #   edges, one redundant).
 # Encoding: redundantly braced
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": false}
 hetform: 1
 name: pyrigi-wheel4
 description: >-

@@ -6,7 +6,7 @@
 # Stated: Three co-leaders A, B, C in a cycle (one constraint each) and a follower D with two: minimally
 #   persistent, coleader structure.
 # Encoding: cyclic triangle plus a vertex addition
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "dof": {"A": 1, "B": 1, "C": 1, "D": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "three-coleaders"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "dof": {"A": 1, "B": 1, "C": 1, "D": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "three-coleaders"}
 hetform: 1
 name: summers-coleader
 description: >-

@@ -7,7 +7,7 @@
 # Stated: Minimally persistent with DOF {2, 1, 0, 0} where the 1-DOF agent F is not adjacent to the
 #   leader L (F -> A, A -> B, B -> F is a cycle): leader-remote-follower.
 # Encoding: two triangles L-A-B and A-B-F sharing A-B; L and F not adjacent
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "dof": {"A": 0, "B": 0, "F": 1, "L": 2}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-remote-follower"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "dof": {"A": 0, "B": 0, "F": 1, "L": 2}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-remote-follower"}
 hetform: 1
 name: summers-leader-remote-follower
 description: >-

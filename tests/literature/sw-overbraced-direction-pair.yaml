@@ -5,7 +5,7 @@
 #   lengths from D: 4 = 2n-2 edges but the pure-direction pair has 2 > 2*2-3 = 1: generically
 #   flexible (the B1-B2 distance is free).
 # Encoding: reciprocal bearing edges in a non-rigid formation
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "generically_rigid": false, "infinitesimally_rigid": false, "minimal": false, "realization_continuum": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "generically_rigid": false, "infinitesimally_rigid": false, "minimal": false, "realization_continuum": true}
 hetform: 1
 name: sw-overbraced-direction-pair
 description: >-

@@ -5,7 +5,7 @@
 #   the count fails, so the framework is generically flexible (D hangs by one edge) although the
 #   total count is right.
 # Encoding: A <-> B length + direction, C -> A, C -> B, A -> C lengths (dependent), D -> A one length
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "generically_rigid": false, "infinitesimally_rigid": false, "minimal": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "generically_rigid": false, "infinitesimally_rigid": false, "minimal": false}
 hetform: 1
 name: sw-overbraced-mixed-subgraph
 description: >-

@@ -4,7 +4,7 @@
 # Stated: The same direction-length graph as sw-rectangle-opposite-lengths at a generic quadrilateral
 #   (no two sides parallel): rigid and infinitesimally rigid.
 # Encoding: generic counterpart of the rectangle special position
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: sw-quadrilateral-opposite-lengths-generic
 description: >-

@@ -5,7 +5,7 @@
 #   = 2n-2, count satisfied): generically rigid, and infinitesimally rigid at the rectangle.
 # Encoding: sides P1P2 and P2P3 carry a length and a direction (distance agent <-> bearing agent), P3P4
 #   and P4P1 a direction from bearing agent P4
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: sw-rectangle-adjacent-lengths
 description: >-

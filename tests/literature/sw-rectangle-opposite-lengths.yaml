@@ -8,7 +8,7 @@
 #   every rectangle of the same width satisfies all six constraints, so the realizations form a
 #   continuum.
 # Encoding: special position: sides P2P3 and P4P1 (direction-only) are parallel
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1, "realization_continuum": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1, "realization_continuum": true}
 hetform: 1
 name: sw-rectangle-opposite-lengths
 description: >-

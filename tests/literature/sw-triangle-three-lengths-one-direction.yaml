@@ -6,7 +6,7 @@
 #   Laman triangle (3 = 2*3-3): generically (minimally) direction-length rigid; the direction
 #   removes the rotation.
 # Encoding: lengths A->B, A->C, B->C from distance agents, the direction C->A from bearing agent C
-# Expected properties (checked by tests/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "heterogeneous", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: sw-triangle-three-lengths-one-direction
 description: >-

@@ -6,7 +6,7 @@
 # Stated: Bearing-only leader-first-follower formation on four agents: infinitesimally bearing rigid,
 #   DOF {2, 1, 0, 0} with the first follower measuring the leader.
 # Encoding: LFF graph
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "dof": {"F": 1, "L": 2, "Q": 0, "X": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-first-follower"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "dof": {"F": 1, "L": 2, "Q": 0, "X": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-first-follower"}
 hetform: 1
 name: trinh-bearing-lff
 description: >-

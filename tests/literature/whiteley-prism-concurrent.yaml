@@ -5,7 +5,7 @@
 # Stated: Triangular prism whose three connecting bars lie on lines through one point O = (0.37, -0.58):
 #   NOT infinitesimally rigid.
 # Encoding: inner triangle b_i = O + t_i (a_i - O), t = (0.45, 0.6, 0.38)
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1}
 hetform: 1
 name: whiteley-prism-concurrent
 description: >-

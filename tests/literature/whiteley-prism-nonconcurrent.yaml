@@ -4,7 +4,7 @@
 # Where: Prism: infinitesimally rigid when the three lines are not concurrent
 # Stated: The same prism with b_2 moved off the line through O: infinitesimally rigid.
 # Encoding: generic counterpart of whiteley-prism-concurrent
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: whiteley-prism-nonconcurrent
 description: >-

@@ -6,7 +6,7 @@
 # Stated: Minimally persistent five-agent formation with DOF {2, 1, 0, 0, 0} whose 1-DOF agent F
 #   measures the leader L: leader-follower.
 # Encoding: acyclic Henneberg (vertex-addition) construction from the leader-follower seed
-# Expected properties (checked by tests/test_literature.py): {"class": "distance-only", "dof": {"F": 1, "L": 2, "Q": 0, "X": 0, "Z": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-first-follower"}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "distance-only", "dof": {"F": 1, "L": 2, "Q": 0, "X": 0, "Z": 0}, "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true, "persistent": true, "structure": "leader-first-follower"}
 hetform: 1
 name: yu-leader-follower-five
 description: >-

@@ -7,7 +7,7 @@
 #   of realizations).
 # Encoding: special collinear position with exactly representable coordinates (C = 3 B); the bearing rays
 #   overlap
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1, "realization_continuum": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1, "realization_continuum": true}
 hetform: 1
 name: zhao-collinear-triangle
 description: >-

@@ -4,7 +4,7 @@
 #   PyRigi's Diamond
 # Stated: Square with one diagonal (K4 minus an edge), bearing-only: infinitesimally bearing rigid.
 # Encoding: bearing counterpart of PyRigi's Diamond
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: zhao-diamond-bearing
 description: >-

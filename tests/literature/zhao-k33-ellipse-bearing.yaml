@@ -7,7 +7,7 @@
 #   equivalent to bearing rigidity (bearing equations are linear in the positions), other shapes
 #   with the same bearings exist arbitrarily close: a continuum of realizations.
 # Encoding: special position: x = 0.4 + 2.3 cos t, y = -0.3 + 1.1 sin t
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1, "realization_continuum": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": false, "minimal": true, "nontrivial_motions": 1, "realization_continuum": true}
 hetform: 1
 name: zhao-k33-ellipse-bearing
 description: >-

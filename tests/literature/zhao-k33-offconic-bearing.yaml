@@ -4,7 +4,7 @@
 # Stated: The same bearing-only K3,3 with one point moved off the ellipse (radially by 15%):
 #   infinitesimally bearing rigid.
 # Encoding: generic counterpart of zhao-k33-ellipse-bearing
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: zhao-k33-offconic-bearing
 description: >-

@@ -4,7 +4,7 @@
 # Stated: Bearing-only 4-cycle on a square: every rectangle has the same bearings, so NOT bearing rigid
 #   (4 < 2n-3 = 5 constraints).
 # Encoding: bearing counterpart of PyRigi's Square
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "generically_rigid": false, "infinitesimally_rigid": false}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "generically_rigid": false, "infinitesimally_rigid": false}
 hetform: 1
 name: zhao-square-bearing
 description: >-

@@ -5,7 +5,7 @@
 # Stated: A non-degenerate triangle with bearing constraints on its three edges is infinitesimally
 #   bearing rigid (rank 3 = 2n-3).
 # Encoding: generic triangle
-# Expected properties (checked by tests/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
+# Expected properties (checked by tests/integration/test_literature.py): {"class": "bearing-only", "generically_rigid": true, "infinitesimally_rigid": true, "minimal": true}
 hetform: 1
 name: zhao-triangle
 description: >-

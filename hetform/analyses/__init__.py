@@ -1,0 +1,1 @@
+"""What the commands compute: check, robustness, generate, config, batch."""

@@ -1,0 +1,921 @@
+"""``hetform check``: every structural verdict on one spec, with its evidence.
+
+:func:`check_formation` runs the pipeline spec -> shape -> structure on a
+loaded formation; :func:`check_path` adds loading.  Both return a
+:class:`FileReport`, whose :meth:`FileReport.to_dict` is the JSON document of
+one file (schema in docs/spec.md, "Output").
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hetform.core.model import DISTANCE, Finding, Formation
+from hetform.core.rules import sort_findings
+from hetform.core.threads import one_blas_thread
+from hetform.dynamics import Stability, largest_component, stability
+from hetform.geometry.pebble import GenericRigidity, generic_rigidity
+from hetform.geometry.rigidity import (
+    MAX_DENSE_AGENTS,
+    InfinitesimalRigidity,
+    infinitesimal_rigidity,
+    rigidity_matrix,
+    sparse_singular_values,
+)
+from hetform.geometry.shape import LSQ_STARTS, ShapeResult, flexes_finitely, realize
+from hetform.geometry.structure import MergeResult, Persistence, merge_order, persistence
+from hetform.io.spec import load_spec, load_spec_text
+from hetform.synthesis import GainsResult, Interval, StepStability, certify_steps, synthesize
+
+#: Relative singular-value tolerance of the rank test at the target shape.
+RANK_TOL = 1e-9
+#: A rigid shape whose smallest singular value is below this fraction of the
+#: largest is reported as close to degenerate (slow modes, large gains needed).
+NEAR_DEGENERATE_RTOL = 1e-2
+#: Largest formation whose rank at the target shape ``check`` computes by a dense SVD
+#: (all singular values, exact); above it the rank follows from the shape's
+#: construction order (:func:`hetform.geometry.rigidity.construction_rank`, O(m)) with sparse
+#: estimates of the extreme singular values, and only without a construction order
+#: from the dense SVD again, up to :data:`hetform.geometry.rigidity.MAX_DENSE_AGENTS` agents.
+DENSE_RANK_AGENTS = 200
+#: Largest formation for which ``check`` also certifies the stability of every
+#: enumerated realization other than the selected one (each is a full analysis).
+REALIZATION_STABILITY_AGENTS = 500
+#: Above this many agents the other realizations' verdicts come from the block-triangular
+#: path (:func:`hetform.dynamics.block_stability`: the spectrum is the union of the strongly
+#: connected blocks' spectra, so the verdict is the dense one at O(sum b^3) instead of
+#: O(n^3)); below it from the dense reduced matrix, like the target's.
+REALIZATION_BLOCKS_AGENTS = 100
+#: ``check`` certifies the spec's gains only when the largest strongly connected component
+#: of the sensing digraph has at most this many coordinates (2 per agent): every merge step
+#: that changes it costs dense O(b^3) work, so beyond it the run would take hours; a
+#: ``stability-unchecked`` warning says so.
+STABILITY_BLOCK_LIMIT = 1200
+
+#: Largest formation whose degenerate target ``check`` probes for a finite flex (two
+#: least-squares runs, :func:`hetform.geometry.shape.flexes_finitely`).
+FLEX_PROBE_AGENTS = 200
+#: Largest formation whose merge steps ``check`` tests for stabilizability when the spec has
+#: no gains (one exact stabilizing-set computation per step, :func:`synthesize` without
+#: margins; measured with 30 % interconnection steps: 0.8 s at 20 agents, 4.2 s at 50, 4.6 s
+#: at 100, 12.8 s at 200, against 0.03-0.4 s for the rest of ``check``); above it a
+#: ``stability-unchecked`` info.
+STABILIZABLE_AGENTS = 100
+
+STATUS_CERTIFIED = "certified"
+STATUS_FAILED = "failed"
+STATUS_ERROR = "error"
+
+
+@dataclass(frozen=True)
+class Stabilizability:
+    """What ``check`` says about stability when the spec does not give every gain.
+
+    Stability is then *not evaluated* (nothing is certified about the closed loop); each
+    merge step is tested for whether some gain in ``search_range`` stabilizes it (its
+    exact stabilizing set, with the spec's gains where given): ``stabilizable`` is True
+    when every step can be, False when some cannot, None when not tested (``reason``).
+    """
+
+    reason: str
+    stabilizable: bool | None
+    search_range: tuple[float, float] | None = None
+    steps: tuple[tuple[tuple[int, ...], str, bool, float | None], ...] = ()  # agents, case, ok, k*
+
+
+@dataclass(frozen=True)
+class FileReport:
+    """Everything ``hetform check`` says about one file.
+
+    ``status`` is ``certified`` (no error finding), ``failed`` (the spec was
+    analysed and some verdict fails) or ``error`` (the spec could not be read
+    or validated, so nothing was analysed).
+    """
+
+    path: str
+    status: str
+    findings: tuple[Finding, ...]
+    formation: Formation | None = None
+    shape: ShapeResult | None = None
+    generic: GenericRigidity | None = None
+    infinitesimal: InfinitesimalRigidity | None = None
+    persistence: Persistence | None = None
+    merge: MergeResult | None = None
+    stability: Stability | None = None
+    realization_stability: tuple[Stability, ...] = ()
+    step_stability: tuple[StepStability, ...] = ()
+    extra: dict[str, object] = field(default_factory=dict)
+    stabilizability: Stabilizability | None = None
+    #: A generically rigid formation whose degenerate target flexes finitely (a curve of
+    #: shapes through it); None when not probed (rigid target, not rigid graph, a
+    #: construction continuum, or more than FLEX_PROBE_AGENTS agents).
+    finite_flex: bool | None = None
+
+    @property
+    def name(self) -> str | None:
+        return self.formation.name if self.formation is not None else None
+
+    @property
+    def continuum(self) -> bool:
+        """The constraints admit a continuum of shapes (as far as the analysis shows).
+
+        Not generically rigid; or the construction met overlapping constraints
+        (:attr:`ShapeResult.continua`); or the target's infinitesimal motion extends to a
+        finite one (:attr:`finite_flex`, :func:`hetform.geometry.shape.flexes_finitely`).
+        """
+        gen, shp = self.generic, self.shape
+        if gen is None or shp is None:
+            return False
+        return not gen.rigid or bool(shp.continua) or bool(self.finite_flex)
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON-ready document of this file (plain Python scalars only)."""
+        return file_report_dict(self)
+
+
+@one_blas_thread
+def check_formation(
+    formation: Formation,
+    *,
+    rank_tol: float = RANK_TOL,
+    path: str | None = None,
+    stability: bool = True,
+) -> FileReport:
+    """Run every structural verdict on a loaded formation.
+
+    Parameters
+    ----------
+    formation : Formation
+    rank_tol : float
+        Relative tolerance of the rank test at the target shape.
+    path : str, optional
+        Overrides ``formation.path`` in the report.
+    stability : bool
+        Certify the spec's gains (when it has them); False skips that stage
+        (:func:`gains_formation` analyses the gains itself).
+
+    Returns
+    -------
+    FileReport
+        ``status`` is ``failed`` when any finding has severity ``error``.
+
+    Notes
+    -----
+    Complexity for a formation with a construction order (every agent joining
+    with two constraints, e.g. one given by ``merge:``): ``O(n + m)`` per stage
+    -- generic rigidity by the merge-order certificate
+    (:func:`hetform.geometry.pebble.merge_independent`, on the spec's ``merge:`` or on the
+    order :func:`hetform.geometry.pebble.peel_order` finds; else the global pebble game,
+    ``O(n m)`` worst case), realizations by one intersection per agent with
+    an enumeration capped at ``hetform.geometry.shape.ENUMERATION_WORK`` positions,
+    the rank at the shape by the construction
+    (:func:`hetform.geometry.rigidity.construction_rank`) above
+    :data:`DENSE_RANK_AGENTS` agents (dense SVD below), the extreme singular
+    values by a fill-free sparse LU and Lanczos (``O(m)`` per iteration),
+    persistence and the merge steps locally.  Stability (when the spec has
+    gains) is :mod:`hetform.dynamics`'.
+    """
+    findings: list[Finding] = []
+    gen = generic_rigidity(formation)
+    # A formation that is not rigid has a continuum of realizations: one least-squares
+    # start (from the sketch) gives the one the designer drew; more would say nothing.
+    shape = realize(formation, lsq_starts=LSQ_STARTS if gen.rigid else 1)
+    findings.extend(f for f in shape.findings if gen.rigid or f.rule != "shape-method")
+    inf = None
+    if shape.positions is not None:
+        inf = _infinitesimal(formation, gen, shape, rank_tol, findings)
+    findings.extend(_rigidity_findings(formation, gen, inf, shape.positions, shape.order))
+    flex = None
+    if (
+        gen.rigid
+        and inf is not None
+        and not inf.rigid
+        and inf.motions
+        and not shape.continua
+        and shape.positions is not None
+        and formation.n <= FLEX_PROBE_AGENTS
+    ):
+        flex = flexes_finitely(formation, shape.positions, np.array(inf.motions[0].vector))
+    per = persistence(formation, generic=gen)
+    findings.extend(_persistence_findings(formation, gen, per))
+    mer = merge_order(formation)
+    findings.extend(mer.findings)
+    stab, per_real, steps = (
+        _stability(formation, gen, shape, mer, findings) if stability else (None, (), ())
+    )
+    stz = _stabilizability(formation, gen, inf, per, shape, mer, findings) if stability else None
+    status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
+    return FileReport(
+        path=path or formation.path,
+        status=status,
+        findings=sort_findings(findings),
+        formation=formation,
+        shape=shape,
+        generic=gen,
+        infinitesimal=inf,
+        persistence=per,
+        merge=mer,
+        stability=stab,
+        realization_stability=per_real,
+        step_stability=steps,
+        stabilizability=stz,
+        finite_flex=flex,
+    )
+
+
+def _stabilizability(
+    formation: Formation,
+    gen: GenericRigidity,
+    inf: InfinitesimalRigidity | None,
+    per: Persistence,
+    shape: ShapeResult,
+    mer: MergeResult,
+    findings: list[Finding],
+) -> Stabilizability | None:
+    """Without every gain: can each merge step be stabilized?  (None when all gains are given.)
+
+    Runs the exact per-step synthesis (:func:`synthesize`, no margins) with the spec's
+    gains where given; a step whose stabilizing set in the search range is empty, or whose
+    given gains do not stabilize it, is an error (``stability-unstabilizable``).
+    """
+    missing = sum(1 for e in formation.edges if e.gain is None)
+    if formation.m == 0 or missing == 0:
+        return None
+    why = (
+        f"{missing} of {formation.m} edges have no gain, so the closed loop's stability was not "
+        "evaluated (nothing about it is certified); "
+    )
+    if (
+        shape.positions is None
+        or not gen.rigid
+        or (inf is not None and not inf.rigid)
+        or per.persistent is not True
+        or not mer.valid
+        or not mer.steps
+    ):
+        return Stabilizability(
+            why + "nor whether it can be stabilized: that needs a rigid, non-degenerate, "
+            "persistent formation with a realization and a valid merge order",
+            None,
+        )
+    if formation.n > STABILIZABLE_AGENTS:
+        findings.append(
+            Finding(
+                "stability-unchecked",
+                "info",
+                f"the spec has no gains for {missing} edge(s), so stability was not evaluated; "
+                f"whether each merge step can be stabilized was not tested either ({formation.n} "
+                f"agents, above the limit of {STABILIZABLE_AGENTS}): run `hetform gains`",
+            )
+        )
+        return Stabilizability(
+            why + f"stabilizability was not tested (more than {STABILIZABLE_AGENTS} agents)", None
+        )
+    res = synthesize(formation, shape.positions, mer, margins=False)
+    lo, hi = res.search_range
+    bad_rules = ("gains-none", "gains-unstable", "gains-degenerate")
+    for f in res.findings:
+        if f.rule in bad_rules:
+            findings.append(
+                Finding(
+                    "stability-unstabilizable",
+                    "error",
+                    "the spec does not give every gain, and a merge step cannot be stabilized: "
+                    + f.message,
+                    f.line,
+                    f.column,
+                )
+            )
+    steps = tuple((st.agents, st.case, bool(st.certified), st.exact_min_gain) for st in res.steps)
+    ok = all(x[2] for x in steps)
+    return Stabilizability(
+        why
+        + f"every merge step was tested for a stabilizing gain in [{lo:g}, {hi:g}]"
+        + ("" if ok else " and some step has none"),
+        ok,
+        (float(lo), float(hi)),
+        steps,
+    )
+
+
+def _infinitesimal(
+    formation: Formation,
+    gen: GenericRigidity,
+    shape: ShapeResult,
+    rank_tol: float,
+    findings: list[Finding],
+) -> InfinitesimalRigidity | None:
+    """Rank at the target shape: dense SVD when small, else by the construction order.
+
+    Without a construction order above the dense limit the rank is not
+    computed (a warning says so): None.
+    """
+    assert shape.positions is not None
+    n = formation.n
+    if n <= DENSE_RANK_AGENTS:
+        return infinitesimal_rigidity(formation, shape.positions, rank_tol=rank_tol, generic=gen)
+    if shape.order and len(shape.order) == n:
+        return infinitesimal_rigidity(
+            formation,
+            shape.positions,
+            rank_tol=rank_tol,
+            method="construction",
+            order=shape.order,
+            generic=gen,
+        )
+    if n <= MAX_DENSE_AGENTS:
+        return infinitesimal_rigidity(
+            formation, shape.positions, rank_tol=rank_tol, method="svd", generic=gen
+        )
+    findings.append(
+        Finding(
+            "rigidity-shape-unchecked",
+            "warning",
+            f"the rank of the rigidity matrix at the target shape was not computed: {n} agents "
+            f"is above the dense limit of {MAX_DENSE_AGENTS} and the formation has no "
+            "construction order (each agent joining with two constraints); only generic "
+            "rigidity was checked, so a degenerate target shape would go unnoticed",
+        )
+    )
+    return None
+
+
+def _gains_at(
+    formation: Formation, gains: list[float], target: np.ndarray, q: np.ndarray
+) -> list[float]:
+    """Gains under which ``stability(formation, q, .)`` is the real closed loop linearized at
+    the realization ``q``.
+
+    The bearing law's scale ``|z*|`` is a constant of the controller taken from the designed
+    target (docs/theory.md sec. 1), while ``stability(formation, q, ...)`` takes it from
+    ``q``; at ``q`` a bearing edge's block is ``k |z*_target| / |z_q| (I - g g^T)``, i.e. gain
+    ``k |z*_target| / |z_q|`` with ``q``'s own lengths (sec. 14.1).
+    """
+    out = list(gains)
+    for i, e in enumerate(formation.edges):
+        if e.kind != DISTANCE:
+            out[i] = gains[i] * float(
+                np.linalg.norm(target[e.head] - target[e.tail])
+                / np.linalg.norm(q[e.head] - q[e.tail])
+            )
+    return out
+
+
+def _stability(
+    formation: Formation,
+    gen: GenericRigidity,
+    shape: ShapeResult,
+    mer: MergeResult,
+    findings: list[Finding],
+) -> tuple[Stability | None, tuple[Stability, ...], tuple[StepStability, ...]]:
+    """When every edge has a gain: certify each merge step, the final formation, and
+    every enumerated realization (the formation may converge to a shape not drawn)."""
+    if formation.m == 0 or any(e.gain is None for e in formation.edges):
+        return None, (), ()
+    if shape.positions is None or not gen.rigid:
+        return None, (), ()
+    biggest = largest_component(formation)
+    if 2 * biggest > STABILITY_BLOCK_LIMIT:
+        findings.append(
+            Finding(
+                "stability-unchecked",
+                "warning",
+                f"the spec's gains were not certified: the largest strongly connected component "
+                f"has {biggest} agents ({2 * biggest} coordinates, above the limit of "
+                f"{STABILITY_BLOCK_LIMIT}); each merge step that changes it costs dense O(b^3) "
+                "work. `hetform gains` analyses it without this limit",
+            )
+        )
+        return None, (), ()
+    gains = [float(e.gain) for e in formation.edges]  # type: ignore[arg-type]
+    stab = stability(formation, shape.positions, gains)
+    if not stab.certified:
+        findings.append(
+            Finding(
+                "stability-final",
+                "error",
+                f"the final formation is not certified stable at the spec's gains (spectral "
+                f"abscissa {stab.spectral_abscissa:.4g}): "
+                + "; ".join(stab.reasons)
+                + ". Run `hetform gains` for the stabilizing gains",
+            )
+        )
+    # above REALIZATION_STABILITY_AGENTS the other realizations are not analysed (empty)
+    per_real = tuple(
+        stab
+        if k == shape.selected
+        else stability(
+            formation,
+            p,
+            _gains_at(formation, gains, shape.positions, p),
+            certify=False,
+            structure="blocks" if formation.n > REALIZATION_BLOCKS_AGENTS else "dense",
+        )
+        for k, p in enumerate(shape.realizations)
+        if formation.n <= REALIZATION_STABILITY_AGENTS
+    )
+    if formation.n > REALIZATION_STABILITY_AGENTS and shape.count > 1:
+        findings.append(
+            Finding(
+                "stability-realizations-unchecked",
+                "info",
+                f"the stability of the other realizations ({shape.count - 1} enumerated) was not "
+                f"analysed (more than {REALIZATION_STABILITY_AGENTS} agents); only the target's",
+            )
+        )
+    unstable = [k for k, s in enumerate(per_real) if not s.stable]
+    if unstable and shape.count > 1:
+        findings.append(
+            Finding(
+                "stability-realizations",
+                "info",
+                f"{len(unstable)} of the {shape.count} realizations of these constraints are not "
+                f"stable at these gains ({', '.join('#' + str(k) for k in unstable)}); "
+                + (
+                    "the formation can only settle in the others"
+                    if len(unstable) < len(per_real)
+                    else "the formation can settle in none of them"
+                ),
+            )
+        )
+    steps: tuple[StepStability, ...] = ()
+    if mer.valid and mer.steps:
+        steps = certify_steps(formation, shape.positions, mer, gains)
+        for s in steps:
+            if not s.certified:
+                names = ", ".join(formation.agents[a].id for a in s.agents)
+                findings.append(
+                    Finding(
+                        "stability-step",
+                        "error",
+                        f"merge step {s.index} ({names}, {s.case}) is not certified stable at the "
+                        f"spec's gains (spectral abscissa {s.spectral_abscissa:.4g}); the formation "
+                        "cannot be assembled in this order with these gains",
+                    )
+                )
+    return stab, per_real, steps
+
+
+def check_path(path: str | os.PathLike[str], *, rank_tol: float = RANK_TOL) -> FileReport:
+    """Load ``path`` and check it (OSError propagates: the caller reports it)."""
+    loaded = load_spec(path)
+    return _after_load(str(path), loaded, rank_tol)
+
+
+def check_text(text: str, path: str = "<string>", *, rank_tol: float = RANK_TOL) -> FileReport:
+    """Load spec text and check it."""
+    return _after_load(path, load_spec_text(text, path), rank_tol)
+
+
+def _after_load(path: str, loaded, rank_tol: float) -> FileReport:  # type: ignore[no-untyped-def]
+    if loaded.formation is None or not loaded.ok:
+        return FileReport(
+            path=path, status=STATUS_ERROR, findings=sort_findings(list(loaded.findings))
+        )
+    rep = check_formation(loaded.formation, rank_tol=rank_tol, path=path)
+    if loaded.findings:
+        all_f = sort_findings(list(loaded.findings) + list(rep.findings))
+        status = STATUS_FAILED if any(f.severity == "error" for f in all_f) else rep.status
+        return FileReport(**{**rep.__dict__, "findings": all_f, "status": status})
+    return rep
+
+
+# ------------------------------------------------------------------ findings
+def _ids(formation: Formation, idx) -> str:  # type: ignore[no-untyped-def]
+    return ", ".join(formation.agents[i].id for i in idx)
+
+
+def _rigidity_findings(
+    formation: Formation,
+    gen: GenericRigidity,
+    inf: InfinitesimalRigidity | None,
+    positions: np.ndarray | None = None,
+    order: tuple[int, ...] = (),
+) -> list[Finding]:
+    out: list[Finding] = []
+    cls = formation.formation_class
+    if not gen.rigid:
+        missing = gen.required_rank - gen.rank
+        msg = (
+            f"not rigid: the {cls} formation has generic rank {gen.rank} but needs "
+            f"{gen.required_rank} (2n-{'2' if cls == 'heterogeneous' else '3'} for n = "
+            f"{formation.n}); add {missing} independent constraint(s)"
+        )
+        if inf is not None and inf.motions:
+            msg += ". Non-trivial motions at the target shape: " + "; ".join(
+                m.description for m in inf.motions[:3]
+            )
+        out.append(Finding("rigidity-generic", "error", msg))
+    elif inf is not None and not inf.rigid:
+        msg = (
+            f"the graph is generically rigid but the target shape is degenerate: rank "
+            f"{inf.rank} of {inf.required_rank} at the realized positions (relative "
+            f"singular-value tolerance {inf.rank_tol:g})"
+        )
+        if inf.singular_value_method == "sparse-overflow-bound":
+            msg += (
+                f". The smallest singular value is at most {inf.largest_zero:.1e} (the largest is "
+                f"{inf.sigma_max:.3g}): one solve with the construction's triangular factor "
+                "exceeds 1e200, so the shape is numerically degenerate (rank at least 1 short): "
+                "errors in the constraints are amplified along the construction order beyond "
+                "the shape's size; shorten the chains of agents that depend on each other"
+            )
+        elif inf.degenerate_agents:
+            msg += ". " + "; ".join(d.message for d in inf.degenerate_agents)
+        elif inf.motions:
+            msg += ". Motions: " + "; ".join(m.description for m in inf.motions[:3])
+        out.append(
+            Finding(
+                "rigidity-degenerate", "error", msg + "; move the agents off that special position"
+            )
+        )
+    if (
+        gen.rigid
+        and inf is not None
+        and inf.rigid
+        and inf.sigma_max
+        and positions is not None
+        and inf.smallest_nonzero is not None
+        and inf.smallest_nonzero < NEAR_DEGENERATE_RTOL * inf.sigma_max
+    ):
+        ratio = inf.smallest_nonzero / inf.sigma_max
+        out.append(
+            Finding(
+                "rigidity-near-degenerate",
+                "warning",
+                f"the target shape is close to degenerate: the smallest non-zero singular value of "
+                f"the rigidity matrix ({inf.smallest_nonzero:.3g}) is {ratio:.3g} of the largest "
+                f"(warning below "
+                f"{NEAR_DEGENERATE_RTOL:g}); expect a slow mode and little robustness. "
+                + (
+                    f"The softest motion moves mostly {near}"
+                    if (near := _near(formation, inf, positions, order))
+                    else ""
+                ),
+            )
+        )
+    if gen.redundant:
+        keys = ", ".join(formation.edge_key(formation.edges[k]) for k in gen.redundant)
+        out.append(
+            Finding(
+                "rigidity-redundant",
+                "info",
+                f"{len(gen.redundant)} redundant edge(s), implied by the edges before them: {keys}",
+            )
+        )
+    return out
+
+
+def _near(
+    formation: Formation,
+    inf: InfinitesimalRigidity,
+    positions: np.ndarray,
+    order: tuple[int, ...] = (),
+) -> str:
+    """The agents that move most in the softest non-trivial motion of the shape.
+
+    That is the right singular vector of the rigidity matrix for its smallest
+    non-zero singular value: from the sparse estimate when there is one (or
+    when a construction order makes it cheap), else a dense SVD (only for
+    formations up to 500 agents).
+    """
+    est = None
+    if inf.softest_motion is None and order and len(order) == formation.n:
+        est = sparse_singular_values(formation, positions, order, k=1)
+    if inf.softest_motion is not None:
+        v = np.asarray(inf.softest_motion)
+    elif (
+        est is not None
+        and inf.smallest_nonzero is not None
+        and abs(est.smallest[-1] - inf.smallest_nonzero) <= 1e-6 * est.smallest[-1]
+    ):
+        v = est.softest
+    elif formation.n > 500:
+        return ""
+    else:
+        _, _, vt = np.linalg.svd(rigidity_matrix(formation, positions))
+        v = vt[inf.rank - 1]
+    v = v - np.tile(v.reshape(-1, 2).mean(axis=0), formation.n)  # drop the translation part
+    w = np.hypot(v[0::2], v[1::2])
+    top = np.argsort(w)[::-1][:2]
+    return ", ".join(formation.agents[int(i)].id for i in top if w[i] > 0.25 * w.max())
+
+
+def _persistence_findings(
+    formation: Formation, gen: GenericRigidity, per: Persistence
+) -> list[Finding]:
+    out: list[Finding] = []
+    if per.constraint_consistent is False:
+        agents = per.breaking
+        detail = "; ".join(
+            f"{formation.agents[i].id} has out-degree {per.out_degree[i]}" for i in agents
+        )
+        first = next((e for e in formation.edges if e.tail in agents), None)
+        out.append(
+            Finding(
+                "persistence-inconsistent",
+                "error",
+                f"not persistent: {detail}; an agent can keep at most two constraints in 2-D unless "
+                "the others are implied. Reverse or remove edges so that each agent controls at "
+                "most two",
+                first.loc.line if first and first.loc else None,
+                first.loc.column if first and first.loc else None,
+            )
+        )
+    elif per.constraint_consistent is None:
+        out.append(Finding("persistence-undecided", "warning", per.reason))
+    if per.structure == "none" and gen.rigid and per.constraint_consistent:
+        out.append(Finding("leader-none", "info", f"no leader / co-leader structure: {per.reason}"))
+    return out
+
+
+# --------------------------------------------------------------------- JSON
+def _f(x: float | None) -> float | None:
+    if x is None:
+        return None
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def file_report_dict(rep: FileReport) -> dict[str, object]:
+    """See :meth:`FileReport.to_dict`."""
+    d: dict[str, object] = {
+        "path": rep.path,
+        "name": rep.name,
+        "status": rep.status,
+        "findings": [f.to_dict() for f in rep.findings],
+        "rigidity": None,
+        "persistence": None,
+        "realization": None,
+        "merge": None,
+    }
+    f = rep.formation
+    if f is None:
+        return d
+    ids = f.ids
+    gen, inf, per, shp, mer = rep.generic, rep.infinitesimal, rep.persistence, rep.shape, rep.merge
+    assert gen is not None and per is not None and shp is not None and mer is not None
+    d["rigidity"] = {
+        "class": f.formation_class,
+        "generically_rigid": bool(gen.rigid),
+        # not generically rigid -> infinitesimally rigid nowhere (the generic rank is the
+        # largest rank at any position); null only when the rank at the shape is unknown
+        "infinitesimally_rigid": False
+        if not gen.rigid
+        else (None if inf is None else bool(inf.rigid)),
+        "rank": int(inf.rank) if inf is not None else int(gen.rank),
+        "generic_rank": int(gen.rank),
+        "required_rank": int(gen.required_rank),
+        "edges": f.m,
+        "minimal": bool(gen.minimal),
+        "redundant_edges": [f.edge_key(f.edges[k]) for k in gen.redundant],
+        "rank_tol": None if inf is None else float(inf.rank_tol),
+        "smallest_singular_values": None
+        if inf is None
+        else [float(s) for s in inf.singular_values[-min(3, len(inf.singular_values)) :]]
+        if inf.method == "svd"
+        else [float(s) for s in inf.smallest_singular_values],
+        "rank_method": None if inf is None else inf.method,
+        "singular_value_method": None if inf is None else inf.singular_value_method,
+        "motions": [] if inf is None else [m.description for m in inf.motions],
+    }
+    d["persistence"] = {
+        "constraint_consistent": per.constraint_consistent,
+        "persistent": per.persistent,
+        "out_degree": {ids[i]: int(v) for i, v in enumerate(per.out_degree)},
+        "dof": {ids[i]: int(v) for i, v in enumerate(per.dof)},
+        "total_dof": int(per.total_dof),
+        "structure": per.structure,
+        "leaders": [ids[i] for i in per.leaders],
+        "reason": per.reason,
+    }
+    pos = shp.positions
+    d["realization"] = {
+        "count": int(shp.count),
+        "continuum": rep.continuum,
+        "capped": bool(shp.capped),
+        "selected": shp.selected,
+        "method": shp.method,
+        "positions": None
+        if pos is None
+        else {ids[i]: [float(pos[i, 0]), float(pos[i, 1])] for i in range(f.n)},
+        "residual": _f(shp.residual),
+        "sketch_deviation": _f(shp.sketch_deviation),
+        "ambiguous": bool(shp.ambiguous),
+    }
+    d["merge"] = {
+        "derived": bool(mer.derived),
+        "valid": bool(mer.valid),
+        "steps": [
+            {
+                "agents": [ids[i] for i in s.agents],
+                "case": s.case,
+                "edges": [f.edge_key(f.edges[k]) for k in s.edges],
+                "via": [ids[i] for i in s.via],
+                "group": s.group,
+                "rigid": bool(s.rigid),
+                "rank": int(s.rank),
+                "required_rank": int(s.required_rank),
+            }
+            for s in mer.steps
+        ],
+    }
+    if rep.stabilizability is not None:
+        sz = rep.stabilizability
+        d["stability"] = {
+            "evaluated": False,
+            "reason": sz.reason,
+            "stabilizable": sz.stabilizable,
+            "search_range": None if sz.search_range is None else list(sz.search_range),
+            "steps": [
+                {
+                    "agents": [ids[a] for a in agents],
+                    "case": case,
+                    "stabilizable": ok,
+                    "exact_min_gain": _f(kstar) if kstar is not None else None,
+                }
+                for agents, case, ok, kstar in sz.steps
+            ],
+        }
+    if rep.stability is not None:
+        st = rep.stability
+        d["stability"] = {
+            "evaluated": True,
+            "certified": bool(st.certified and all(s.certified for s in rep.step_stability)),
+            "final_certified": bool(st.certified),
+            "spectral_abscissa": _f(st.spectral_abscissa),
+            "rate": _f(st.rate),
+            "certificate": None
+            if st.certificate is None
+            else {
+                "min_eig_P": _f(st.certificate.min_eig_P),
+                "max_eig_lyapunov": _f(st.certificate.max_eig_lyap),
+                "margin": _f(st.certificate.margin),
+            },
+            "steps": [
+                {
+                    "agents": [ids[a] for a in s.agents],
+                    "case": s.case,
+                    "spectral_abscissa": _f(s.spectral_abscissa),
+                    "certified": bool(s.certified),
+                }
+                for s in rep.step_stability
+            ],
+            "realizations": [
+                {"index": k, "spectral_abscissa": _f(s.spectral_abscissa), "stable": bool(s.stable)}
+                for k, s in enumerate(rep.realization_stability)
+            ],
+        }
+    return d
+
+
+# ------------------------------------------------------------------- gains
+@dataclass(frozen=True)
+class GainsReport:
+    """What ``hetform gains`` says about one file: the structural check and the synthesis."""
+
+    path: str
+    status: str
+    findings: tuple[Finding, ...]
+    check: FileReport
+    result: GainsResult | None = None
+
+    def to_dict(self) -> dict[str, object]:
+        return gains_report_dict(self)
+
+
+@one_blas_thread
+def gains_formation(
+    formation: Formation,
+    *,
+    path: str | None = None,
+    gain_range: tuple[float, float] | None = None,
+    min_rate: float | None = None,
+    maximize_rate: bool = False,
+    per_edge: bool = False,
+    progress: Callable[[float, float], None] | None = None,
+) -> GainsReport:
+    """Check the formation, then synthesize gains along its merge order.
+
+    The synthesis needs a realization, a rigid formation and a valid merge
+    order; without them the report carries the check's findings only.
+    ``progress(done, total)`` is called per merge step
+    (:func:`hetform.synthesis.synthesize`).
+    """
+    rep = check_formation(formation, path=path, stability=False)  # synthesize analyses the gains
+    shape, mer = rep.shape, rep.merge
+    assert shape is not None and mer is not None and rep.generic is not None
+    findings = [f for f in rep.findings if not f.rule.startswith("stability-")]
+    if shape.positions is None or not rep.generic.rigid or not mer.valid or not mer.steps:
+        findings.append(
+            Finding(
+                "gains-no-analysis",
+                "error",
+                "gains need a rigid formation with a realization and a valid merge order; fix the "
+                "findings of `hetform check` first",
+            )
+        )
+        return GainsReport(rep.path, STATUS_FAILED, sort_findings(findings), rep)
+    quoted = formation.design.get("quoted_min_gains") or {}
+    res = synthesize(
+        formation,
+        shape.positions,
+        mer,
+        gain_range=gain_range,
+        min_rate=min_rate,
+        maximize_rate=maximize_rate,
+        per_edge=per_edge,
+        quoted=quoted,  # type: ignore[arg-type]
+        progress=progress,
+    )
+    findings.extend(res.findings)
+    status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
+    return GainsReport(rep.path, status, sort_findings(findings), rep, res)
+
+
+def gains_path(path: str | os.PathLike[str], **options: object) -> GainsReport:
+    """Load ``path`` and run :func:`gains_formation` (OSError propagates)."""
+    loaded = load_spec(path)
+    if loaded.formation is None or not loaded.ok:
+        rep = FileReport(
+            path=str(path), status=STATUS_ERROR, findings=sort_findings(list(loaded.findings))
+        )
+        return GainsReport(str(path), STATUS_ERROR, rep.findings, rep)
+    return gains_formation(loaded.formation, path=str(path), **options)  # type: ignore[arg-type]
+
+
+def _iv(iv: Interval | None) -> dict[str, float | None] | None:
+    return None if iv is None else {"low": _f(iv.low), "high": _f(iv.high)}
+
+
+def gains_report_dict(g: GainsReport) -> dict[str, object]:
+    """JSON-ready document of ``hetform gains`` for one file (schema: docs/spec.md)."""
+    d: dict[str, object] = {
+        "path": g.path,
+        "name": g.check.name,
+        "status": g.status,
+        "findings": [f.to_dict() for f in g.findings],
+    }
+    res, f = g.result, g.check.formation
+    if res is None or f is None:
+        d.update({"steps": [], "final": None, "gains": {}})
+        return d
+    key = f.edge_key
+    d["search_range"] = list(res.search_range)
+    d["min_rate"] = res.min_rate
+    d["steps"] = [
+        {
+            "index": s.index,
+            "agents": [f.ids[a] for a in s.agents],
+            "case": s.case,
+            "edges": [key(f.edges[k]) for k in s.edges],
+            "exact_min_gain": _f(s.exact_min_gain),
+            "min_gain_status": s.min_gain_status,
+            "stabilizing_intervals": [_iv(i) for i in s.stabilizing_intervals],
+            "paper_condition": s.paper.to_dict(),
+            "paper_bound": _f(s.paper.bound),
+            "paper_quoted": _f(s.paper.quoted),
+            "gain": _f(s.gain),
+            "gain_source": s.gain_source,
+            "spectral_abscissa": _f(s.spectral_abscissa),
+            "rate": _f(s.rate),
+            "certified": bool(s.certified),
+            "block_size": int(s.block_size),
+            "interval_method": s.method,
+            "min_rate_gain": _f(s.min_rate_gain),
+            "best_rate": _f(s.best_rate),
+            "notes": list(s.notes),
+        }
+        for s in res.steps
+    ]
+    fin = res.final
+    margins: dict[str, object] = {}
+    for mg in res.margins:
+        for k in mg.edges:
+            margins[key(f.edges[k])] = {
+                **(_iv(mg.final) or {}),
+                "at_step": _iv(mg.at_step),
+                "critical_later": bool(mg.critical_later),
+                "group": [key(f.edges[j]) for j in mg.edges],
+            }
+    d["final"] = (
+        None
+        if fin is None
+        else {
+            "spectral_abscissa": _f(fin.spectral_abscissa),
+            "rate": _f(fin.rate),
+            "certified": bool(fin.certified),
+            "certificate": None if fin.certificate is None else fin.certificate.to_dict(),
+            "slowest_modes": [m.to_dict() for m in fin.slowest_modes],
+            "gain_margins": margins,
+        }
+    )
+    d["gains"] = {key(e): _f(res.gains[k]) for k, e in enumerate(f.edges)}
+    d["maximize"] = res.maximize
+    d["spec_rate"] = _f(res.spec_rate)
+    d["tolerances"] = res.tolerances
+    return d

@@ -1,0 +1,1 @@
+"""Model, errors, BLAS threads: what every layer shares."""

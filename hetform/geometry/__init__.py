@@ -1,0 +1,1 @@
+"""Shapes and structure: realizations, pebble games, rigidity, persistence and merge order."""

@@ -1,0 +1,566 @@
+"""Persistence, degrees of freedom, leader structure and merge order (Section III-B).
+
+All verdicts here are generic: they depend on the directed graph and the edge
+kinds, not on coordinates (coordinates enter through :mod:`hetform.geometry.rigidity`).
+
+References
+----------
+Hendrickx, Anderson, Delvenne, Blondel (2007), "Directed graphs for the analysis
+of rigidity and persistence in autonomous agent systems".
+Yu, Hendrickx, Fidan, Anderson, Blondel (2009), "Three and higher dimensional
+autonomous formations: rigidity, persistence and structural persistence".
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass, field
+from itertools import combinations, product
+from math import comb
+
+from hetform.core.model import (
+    HETEROGENEOUS,
+    Edge,
+    Finding,
+    Formation,
+    classify_edges,
+    finding_at,
+    required_rank,
+)
+from hetform.geometry.pebble import (
+    GenericRigidity,
+    MixedPebbleGame,
+    generic_rigidity,
+    step_increment,
+)
+
+#: Most out-edge selections the persistence test of a formation with redundant
+#: edges enumerates (the product over agents of C(out-degree, 2)); above it the
+#: verdict is "undecided" and says so.
+PERSISTENCE_CAP = 4096
+#: Work limit of the merge-order search beyond peeling agents with exactly two edges:
+#: edges inserted into the pebble games that test candidates (one game per candidate, on
+#: the edges that remain; about 6 us per edge on grown formations, so some 25 s).
+MERGE_SEARCH_WORK = 4_000_000
+
+#: Merge cases.  C1 and C2 are the paper's (Section III-B); the others are the
+#: cases it does not name.
+CASE_DESCRIPTIONS = {
+    "core": "the initial formation",
+    "unilateral": "C1 unilateral: every new edge starts at the joining agent",
+    "interconnection-leader": "C2 interconnection via the leader (Proposition 2)",
+    "interconnection-coleader": "C2 interconnection via a co-leader (Proposition 1)",
+    "interconnection-follower": (
+        "interconnection via an agent with no free DOF (not a paper case: that agent "
+        "gets a third constraint)"
+    ),
+    "receive-only": "the joining agent only receives edges (not a paper case: it becomes a leader)",
+    "group": "several agents join at once (not a paper case)",
+}
+
+
+@dataclass(frozen=True)
+class Persistence:
+    """Constraint consistency, persistence, DOF and leaders of a formation.
+
+    Attributes
+    ----------
+    constraint_consistent : bool or None
+        None when the enumeration cap was hit.
+    persistent : bool or None
+        Rigid and constraint consistent (None when undecided).
+    out_degree, dof : tuple of int
+        Per agent, in agent order; ``dof = max(0, 2 - out_degree)``.
+    total_dof : int
+    structure : str
+        ``one-leader``, ``two-coleaders``, ``leader-first-follower``,
+        ``leader-remote-follower``,
+        ``three-coleaders`` or ``none``.
+    leaders : tuple of int
+        Agents with free DOF.
+    reason : str
+        Why the structure is ``none``, or why the graph is not consistent.
+    breaking : tuple of int
+        Agents whose out-edges break constraint consistency.
+    selections_checked : int
+        Out-edge selections checked by the Hendrickx criterion.
+    """
+
+    constraint_consistent: bool | None
+    persistent: bool | None
+    out_degree: tuple[int, ...]
+    dof: tuple[int, ...]
+    total_dof: int
+    structure: str
+    leaders: tuple[int, ...]
+    reason: str = ""
+    breaking: tuple[int, ...] = ()
+    selections_checked: int = 0
+
+
+def _edges_rigid(n_agents: int, agents: list[int], edges: list[Edge]) -> bool:
+    """Whether ``edges`` on ``agents`` are generically rigid in their own class."""
+    game = MixedPebbleGame(n_agents)
+    rank = sum(1 for e in edges if game.try_add(e.tail, e.head, e.kind))
+    return rank == required_rank(len(agents), classify_edges(e.kind for e in edges))
+
+
+def leader_structure(
+    formation_class: str, dof: tuple[int, ...], edges: tuple[Edge, ...] | None = None
+) -> tuple[str, str]:
+    """``(structure, reason)`` from the per-agent DOF (Section III-B, Yu et al. 2009 Thm 2.3).
+
+    A minimally persistent heterogeneous formation has 2 DOF in all (the
+    translations): one leader with 2, or two co-leaders with 1 each.  Pure
+    formations have 3 (translations and rotation, or translations and
+    scaling): a leader (2) and a follower (1) -- a *first* follower when the two
+    are neighbours (an edge joins them: the follower's one constraint is to the
+    leader), a *remote* follower otherwise (Yu et al. 2009; Eren 2012) -- or
+    three co-leaders.  Without ``edges`` a leader and follower are reported as
+    ``leader-follower`` (adjacency unknown).
+    """
+    free = sorted((d for d in dof if d > 0), reverse=True)
+    total = sum(free)
+    need = 2 if formation_class == HETEROGENEOUS else 3
+    if formation_class == HETEROGENEOUS:
+        if free == [2]:
+            return "one-leader", ""
+        if free == [1, 1]:
+            return "two-coleaders", ""
+    else:
+        if free == [2, 1]:
+            if edges is None:
+                return "leader-follower", ""
+            leader = dof.index(2)
+            follower = dof.index(1)
+            near = any({e.tail, e.head} == {leader, follower} for e in edges)
+            label = "leader-first-follower" if near else "leader-remote-follower"
+            return label, ""
+        if free == [1, 1, 1]:
+            return "three-coleaders", ""
+    if total > need:
+        why = (
+            f"the out-degrees leave {total} DOF but a {formation_class} formation has exactly "
+            f"{need} (its trivial motions): {total - need} constraint(s) are missing"
+        )
+    elif total < need:
+        why = (
+            f"the out-degrees leave {total} DOF, fewer than the {need} trivial motions of a "
+            f"{formation_class} formation: there are redundant edges"
+        )
+    else:
+        why = f"{total} DOF are spread over {len(free)} agents as {free}"
+    return "none", why
+
+
+def persistence(
+    formation: Formation, *, cap: int = PERSISTENCE_CAP, generic: GenericRigidity | None = None
+) -> Persistence:
+    """Constraint consistency and persistence of the directed graph (2-D).
+
+    For a minimally rigid formation the graph is constraint consistent iff no
+    agent has out-degree above 2 (Hendrickx et al. 2007, Thm. 3; the paper's
+    Section III-B transfers it to heterogeneous sensing).  With redundant
+    edges, it uses the Hendrickx criterion: every subgraph obtained by keeping
+    exactly two out-edges of each agent with more must be rigid.  For a
+    formation that is not rigid only the out-degree condition is checked.
+
+    Complexity: O(n + m) when no agent has out-degree above 2 (given
+    ``generic``, the formation's :func:`hetform.geometry.pebble.generic_rigidity`, which
+    is otherwise computed); else O(n m) per selection;
+    ``prod_i C(out_degree_i, 2)`` selections, capped at ``cap``.
+    """
+    n = formation.n
+    out = tuple(formation.out_degree())
+    dof = tuple(max(0, 2 - d) for d in out)
+    gen = generic if generic is not None else generic_rigidity(formation)
+    over = [i for i in range(n) if out[i] > 2]
+    structure, reason = leader_structure(formation.formation_class, dof, formation.edges)
+    leaders = tuple(i for i in range(n) if dof[i] > 0)
+    checked = 0
+    consistent: bool | None
+    breaking: tuple[int, ...] = ()
+    if not over:
+        consistent = True
+    elif not gen.rigid or gen.minimal:
+        consistent = False
+        breaking = tuple(over)
+    else:
+        total = 1
+        for i in over:
+            total *= comb(out[i], 2)
+        if total > cap:
+            consistent = None
+        else:
+            consistent = True
+            fixed = [e for e in formation.edges if e.tail not in over]
+            choices = [
+                list(combinations([e for e in formation.edges if e.tail == i], 2)) for i in over
+            ]
+            for sel in product(*choices):
+                checked += 1
+                kept = fixed + [e for pair in sel for e in pair]
+                if not _edges_rigid(n, list(range(n)), kept):
+                    consistent = False
+                    breaking = tuple(sorted({i for i in over}))
+                    break
+    persistent = None if consistent is None else (gen.rigid and consistent)
+    why = ""
+    if consistent is False:
+        names = ", ".join(formation.agents[i].id for i in breaking)
+        why = (
+            f"{names} must satisfy more than two constraints that the rest of the formation "
+            "does not keep compatible (out-degree above 2)"
+        )
+    elif consistent is None:
+        why = f"more than {cap} out-edge selections to check; persistence is undecided"
+    return Persistence(
+        constraint_consistent=consistent,
+        persistent=persistent,
+        out_degree=out,
+        dof=dof,
+        total_dof=sum(dof),
+        structure=structure,
+        leaders=leaders,
+        reason=why or reason,
+        breaking=breaking,
+        selections_checked=checked,
+    )
+
+
+# ---------------------------------------------------------------------- merge
+@dataclass(frozen=True)
+class MergeStep:
+    """One step of the merge order: the core, or the agent(s) joining.
+
+    ``edges`` are the indices of the edges the step adds (between the joining
+    agents and the formation so far, and among the joining agents).  ``via``
+    names the old agents whose edges point at the joining agent.  ``group`` is
+    the 1-based index of the spec's ``merge:`` item the step comes from (None
+    for a derived order).
+    """
+
+    agents: tuple[int, ...]
+    case: str
+    edges: tuple[int, ...]
+    rigid: bool
+    rank: int
+    required_rank: int
+    via: tuple[int, ...] = ()
+    group: int | None = None
+
+
+@dataclass(frozen=True)
+class MergeResult:
+    """A merge order (given or derived) with each step classified.
+
+    ``valid`` is True when the order exists, covers every agent, and every
+    intermediate formation is generically rigid.
+    """
+
+    derived: bool
+    steps: tuple[MergeStep, ...]
+    valid: bool
+    findings: tuple[Finding, ...] = field(default=())
+
+
+def _classify(
+    formation: Formation, v: int, old: set[int], out_old: list[int], edges: list[Edge]
+) -> tuple[str, tuple[int, ...]]:
+    """Case of agent ``v`` joining the agents ``old`` through ``edges``."""
+    outgoing = [e for e in edges if e.tail == v]
+    incoming = [e for e in edges if e.head == v]
+    if not incoming:
+        return "unilateral", ()
+    via = tuple(sorted({e.tail for e in incoming}))
+    if not outgoing:
+        return "receive-only", via
+    dofs = [max(0, 2 - out_old[i]) for i in via]
+    if all(d == 2 for d in dofs):
+        return "interconnection-leader", via
+    if all(d >= 1 for d in dofs):
+        return "interconnection-coleader", via
+    return "interconnection-follower", via
+
+
+def _build_steps(
+    formation: Formation, groups: list[tuple[list[int], int | None]]
+) -> tuple[list[MergeStep], list[tuple[int, str]]]:
+    """Steps (with incremental generic ranks) of an order given as groups of agents.
+
+    Returns the steps and problems ``(group position, message)``.  Complexity:
+    O(n + m) while every step after the core is one agent with two edges
+    (:func:`hetform.geometry.pebble.step_increment`); from the first other step on, one
+    incremental pebble game over all edges, O(n m) in total.
+    """
+    n = formation.n
+    # The incremental pebble game is only started when a step is not a single agent
+    # with two edges (those steps raise the rank by pebble.step_increment, exactly);
+    # it then replays the edges added so far.
+    game: MixedPebbleGame | None = None
+    history: list[int] = []
+    inc: list[list[int]] = [[] for _ in range(n)]
+    for k, e in enumerate(formation.edges):
+        inc[e.tail].append(k)
+        inc[e.head].append(k)
+    placed: set[int] = set()
+    is_placed = [False] * n
+    member = [False] * n  # placed or joining in the current step
+    out_old = [0] * n
+    rank = 0
+    kind_set: set[str] = set()
+    steps: list[MergeStep] = []
+    problems: list[tuple[int, str]] = []
+
+    def add(agents: list[int], case: str | None, gpos: int, group: int | None) -> None:
+        nonlocal rank, game
+        for v in agents:
+            member[v] = True
+        edges = formation.edges
+        es = sorted(
+            {
+                k
+                for v in agents
+                for k in inc[v]
+                if member[edges[k].tail]
+                and member[edges[k].head]
+                and not (is_placed[edges[k].tail] and is_placed[edges[k].head])
+            }
+        )
+        via: tuple[int, ...] = ()
+        if case is None:
+            case, via = _classify(
+                formation, agents[0], placed, out_old, [formation.edges[k] for k in es]
+            )
+        kind_set.update(formation.edges[k].kind for k in es)
+        if game is None and case != "core" and len(agents) == 1 and len(es) == 2:
+            rank += step_increment(formation, agents[0], es)
+        else:
+            if game is None:
+                game = MixedPebbleGame(n)
+                for k in history:
+                    e = formation.edges[k]
+                    game.try_add(e.tail, e.head, e.kind)
+            for k in es:
+                e = formation.edges[k]
+                game.try_add(e.tail, e.head, e.kind)
+            rank = game.rank
+            if case == "core":
+                game = None  # the core's rank is known; later 2-edge steps stay local
+        history.extend(es)
+        placed.update(agents)
+        for v in agents:
+            is_placed[v] = True
+        for k in es:
+            out_old[formation.edges[k].tail] += 1
+        req = required_rank(len(placed), classify_edges(kind_set))
+        steps.append(MergeStep(tuple(agents), case, tuple(es), rank == req, rank, req, via, group))
+        if rank != req:
+            names = ", ".join(formation.agents[i].id for i in agents)
+            problems.append(
+                (
+                    gpos,
+                    f"after adding {names} the formation of {len(placed)} agents "
+                    f"is not rigid (generic rank {rank} of {req})",
+                )
+            )
+
+    for gpos, (agents, group) in enumerate(groups):
+        if gpos == 0:
+            add(agents, "core", gpos, group)
+            continue
+        if len(agents) == 1:
+            add(agents, None, gpos, group)
+            continue
+        sub = _order_group(formation, agents, placed)
+        if sub is None:
+            add(agents, "group", gpos, group)
+        else:
+            for v in sub:
+                add([v], None, gpos, group)
+    return steps, problems
+
+
+def _order_group(formation: Formation, agents: list[int], placed: set[int]) -> list[int] | None:
+    """Order a group so each agent has >= 2 edges to agents placed before it, or None."""
+    todo = list(agents)
+    have = set(placed)
+    order: list[int] = []
+    while todo:
+        for v in todo:
+            k = sum(
+                1
+                for e in formation.edges
+                if (e.tail == v and e.head in have) or (e.head == v and e.tail in have)
+            )
+            if k >= 2:
+                order.append(v)
+                have.add(v)
+                todo.remove(v)
+                break
+        else:
+            return None
+    return order
+
+
+def _peel(formation: Formation, stopped: list[int] | None = None) -> list[int] | None:
+    """Reverse of a construction: remove agents with two edges, preferring unilateral ones.
+
+    Returns the removal order (last-joined first) ending with the two core
+    agents, or None when peeling gets stuck above two agents.  An agent with
+    exactly two edges in a rigid formation leaves a rigid formation when
+    removed (the rank drops by at most 2), so no check is needed on the way.
+    Priority: both edges outgoing (unilateral), then mixed (interconnection),
+    then both incoming; ties go to the agent latest in the spec.  O(m log n).
+    When no agent has exactly two edges (redundant edges), an agent whose
+    removal leaves the rest generically rigid is removed instead (one pebble
+    game per candidate, latest agents with the fewest incoming edges first),
+    within :data:`MERGE_SEARCH_WORK` pebble-game edges in all; when that limit
+    stops the search, the work done is appended to ``stopped`` (and None returned).
+    """
+    n = formation.n
+    alive = [True] * n
+    inc: list[list[int]] = [[] for _ in range(n)]
+    for k, e in enumerate(formation.edges):
+        inc[e.tail].append(k)
+        inc[e.head].append(k)
+    deg = [len(x) for x in inc]
+    edge_alive = [True] * formation.m
+
+    def prio(v: int) -> int:
+        outs = sum(1 for k in inc[v] if edge_alive[k] and formation.edges[k].tail == v)
+        return {2: 0, 1: 1, 0: 2}.get(outs, 3)
+
+    heap = [(prio(v), -v, v) for v in range(n) if deg[v] == 2]
+    heapq.heapify(heap)
+    removed: list[int] = []
+    remaining = n
+
+    work = 0
+
+    def removable_beyond_two() -> int | None:
+        """An agent with 3+ edges whose removal leaves the rest rigid (redundant edges)."""
+        nonlocal work
+
+        def incoming(v: int) -> int:
+            return sum(1 for k in inc[v] if edge_alive[k] and formation.edges[k].head == v)
+
+        cands = sorted(
+            (v for v in range(n) if alive[v] and deg[v] > 2), key=lambda v: (incoming(v), -v)
+        )
+        for v in cands:
+            rest = [w for w in range(n) if alive[w] and w != v]
+            es = [
+                formation.edges[k]
+                for k in range(formation.m)
+                if edge_alive[k] and v not in (formation.edges[k].tail, formation.edges[k].head)
+            ]
+            if work + len(es) > MERGE_SEARCH_WORK:
+                if stopped is not None:
+                    stopped.append(work)
+                return None
+            work += len(es)
+            if _edges_rigid(n, rest, es):
+                return v
+        return None
+
+    while remaining > 2:
+        while heap:
+            p, _, v = heapq.heappop(heap)
+            if alive[v] and deg[v] == 2 and p == prio(v):
+                break
+            if alive[v] and deg[v] == 2:
+                heapq.heappush(heap, (prio(v), -v, v))
+        else:
+            found = removable_beyond_two()
+            if found is None:
+                return None
+            v = found
+        alive[v] = False
+        remaining -= 1
+        removed.append(v)
+        for k in inc[v]:
+            if edge_alive[k]:
+                edge_alive[k] = False
+                e = formation.edges[k]
+                w = e.head if e.tail == v else e.tail
+                deg[w] -= 1
+                if alive[w] and deg[w] == 2:
+                    heapq.heappush(heap, (prio(w), -w, w))
+    core = [v for v in range(n) if alive[v]]
+    return removed + core[::-1]
+
+
+def merge_order(formation: Formation) -> MergeResult:
+    """Validate the spec's merge order, or derive one by peeling; classify each step.
+
+    A given order must start with a core of at least two agents, name every
+    agent exactly once (the loader checks that), and keep every intermediate
+    formation generically rigid.  A derived order peels agents with exactly two
+    edges off the final formation (:func:`_peel`); when that gets stuck it says
+    that no merge order by two-edge additions exists.
+    """
+    findings: list[Finding] = []
+    if formation.merge is not None:
+        groups: list[tuple[list[int], int | None]] = [
+            (list(g), k + 1) for k, g in enumerate(formation.merge)
+        ]
+        steps, problems = _build_steps(formation, groups)
+        seen: set[int] = set()
+        for gpos, msg in problems:
+            if gpos in seen:  # one finding per merge item
+                continue
+            seen.add(gpos)
+            loc = formation.merge_loc[gpos] if formation.merge_loc else None
+            findings.append(
+                finding_at(
+                    "merge-not-rigid",
+                    "error",
+                    msg + "; reorder `merge:` so that each step adds an agent with two constraints "
+                    "to the agents before it",
+                    loc,
+                )
+            )
+        return MergeResult(False, tuple(steps), not problems, tuple(findings))
+    if formation.n < 2:
+        return MergeResult(True, (), False, ())
+    stopped: list[int] = []
+    peel = _peel(formation, stopped)
+    if peel is None:
+        deg = [0] * formation.n
+        for e in formation.edges:
+            deg[e.tail] += 1
+            deg[e.head] += 1
+        weak = [a.id for a, d in zip(formation.agents, deg) if d < 2]
+        if weak:
+            why = (
+                f"{', '.join(weak)} {'has' if len(weak) == 1 else 'have'} fewer than two "
+                "edges, so cannot join with two constraints"
+            )
+        elif stopped:
+            why = (
+                "removing agents with two edges gets stuck where every remaining agent has "
+                "three or more edges, and the search for one whose removal keeps the rest "
+                f"rigid stopped after {stopped[0]:,} pebble-game edge insertions (its limit, "
+                "structure.MERGE_SEARCH_WORK) without deciding"
+            )
+        else:
+            why = (
+                "removing agents with two edges gets stuck: every remaining agent has three "
+                "or more edges and none can be removed keeping the rest rigid"
+            )
+        findings.append(
+            Finding(
+                "merge-none",
+                "warning",
+                f"no merge order exists by adding one agent with two constraints at a time: {why}; "
+                "give `merge:` explicitly if the formation is assembled in groups",
+            )
+        )
+        return MergeResult(True, (), False, tuple(findings))
+    build = peel[::-1]
+    groups = [(build[:2], None)] + [([v], None) for v in build[2:]]  # type: ignore[assignment]
+    steps, problems = _build_steps(formation, groups)
+    for _, msg in problems:
+        findings.append(Finding("merge-not-rigid", "error", msg))
+    return MergeResult(True, tuple(steps), not problems, tuple(findings))

@@ -1,0 +1,1 @@
+"""Reading and writing specs: strict YAML, the spec loader, spec writers."""

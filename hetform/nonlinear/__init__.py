@@ -1,0 +1,1 @@
+"""The nonlinear closed loop: equilibria and simulation."""

@@ -1,0 +1,297 @@
+"""CI report formats of ``hetform check``: GitHub workflow commands, SARIF 2.1.0, JUnit XML.
+
+Every renderer is a pure function from a sequence of :class:`~hetform.analyses.check.FileReport`
+to text; :mod:`hetform.cli` only chooses one and writes the text.  This module also
+holds the catalogue of analysis rules (:data:`ANALYSIS_RULES`, beside
+:data:`hetform.io.spec.SPEC_RULES`) and the JSON Schema of spec format 1
+(:func:`spec_schema`).  See docs/spec.md, "CI formats and commands".
+"""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Sequence
+from pathlib import PurePosixPath, PureWindowsPath
+from urllib.parse import quote
+
+from hetform import __version__
+from hetform.analyses.check import STATUS_CERTIFIED, STATUS_ERROR, FileReport
+from hetform.core.model import Finding
+from hetform.core.rules import ALL_RULES, ANALYSIS_RULES, finding_key
+from hetform.render.text import finding_line
+
+__all__ = [
+    "ANALYSIS_RULES",
+    "ALL_RULES",
+    "SARIF_SCHEMA",
+    "failing",
+    "render_github",
+    "render_junit",
+    "render_rules",
+    "render_sarif",
+    "render_schema",
+    "sorted_findings",
+    "spec_schema",
+]
+
+
+SARIF_SCHEMA = "https://json.schemastore.org/sarif-2.1.0.json"
+
+
+def failing(rep: FileReport, *, strict: bool = False) -> bool:
+    """Does this file fail the run?  Any status but certified; with ``strict`` also a warning."""
+    if rep.status != STATUS_CERTIFIED:
+        return True
+    return strict and any(f.severity == "warning" for f in rep.findings)
+
+
+def _failing_findings(rep: FileReport, strict: bool) -> list[Finding]:
+    bad = ("error", "warning") if strict else ("error",)
+    return [f for f in rep.findings if f.severity in bad]
+
+
+def sorted_findings(reports: Iterable[FileReport]) -> list[tuple[str, Finding]]:
+    """``(path, finding)`` of every report, sorted by path, line, column (unlocated first)."""
+    pairs = [(r.path, f) for r in reports for f in r.findings]
+    return sorted(pairs, key=lambda pf: (pf[0], *finding_key(pf[1])))
+
+
+# ----------------------------------------------------------------- GitHub
+def _gh_data(s: str) -> str:
+    return s.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+def _gh_prop(s: str) -> str:
+    return _gh_data(s).replace(":", "%3A").replace(",", "%2C")
+
+
+_GH_COMMAND = {"error": "error", "warning": "warning", "info": "notice"}
+
+
+def github_annotation(path: str, f: Finding) -> str:
+    """One workflow command: ``::error file=P,line=L,col=C,title=RULE::MESSAGE``."""
+    props = [f"file={_gh_prop(path)}"]
+    if f.line is not None:
+        props.append(f"line={f.line}")
+        if f.column is not None:
+            props.append(f"col={f.column}")
+    props.append(f"title={_gh_prop(f.rule)}")
+    cmd = _GH_COMMAND.get(f.severity, "notice")
+    return f"::{cmd} {','.join(props)}::{_gh_data(f.message)}"
+
+
+def render_github(reports: Sequence[FileReport]) -> str:
+    """GitHub Actions workflow commands, one per finding, then a plain summary line."""
+    lines = [github_annotation(p, f) for p, f in sorted_findings(reports)]
+    n_ok = sum(r.status == STATUS_CERTIFIED for r in reports)
+    lines.append(f"hetform: {n_ok} of {len(reports)} file(s) certified")
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ SARIF
+_SARIF_LEVEL = {"error": "error", "warning": "warning", "info": "note"}
+
+
+def _uri(path: str) -> str:
+    """A SARIF artifact URI: relative paths as POSIX URI references, absolute ones as file URIs."""
+    if PureWindowsPath(path).drive or "\\" in path:
+        path = PureWindowsPath(path).as_posix()
+    p = PurePosixPath(path)
+    if p.is_absolute():
+        return "file://" + quote(str(p))
+    if len(path) >= 2 and path[1] == ":":  # C:/x on a POSIX host
+        return "file:///" + quote(path, safe="/:")
+    return quote(str(p))
+
+
+def sarif_document(reports: Sequence[FileReport]) -> dict[str, object]:
+    """The SARIF 2.1.0 log of one run (rules: every known rule, then any unknown one emitted)."""
+    pairs = sorted_findings(reports)
+    rules = dict(ALL_RULES)
+    for _, f in pairs:
+        rules.setdefault(f.rule, f.rule)
+    index = {rid: k for k, rid in enumerate(rules)}
+    results = []
+    for path, f in pairs:
+        phys: dict[str, object] = {"artifactLocation": {"uri": _uri(path)}}
+        if f.line is not None:
+            region: dict[str, int] = {"startLine": f.line}
+            if f.column is not None:
+                region["startColumn"] = f.column
+            phys["region"] = region
+        results.append(
+            {
+                "ruleId": f.rule,
+                "ruleIndex": index[f.rule],
+                "level": _SARIF_LEVEL.get(f.severity, "note"),
+                "message": {"text": f.message},
+                "locations": [{"physicalLocation": phys}],
+            }
+        )
+    return {
+        "$schema": SARIF_SCHEMA,
+        "version": "2.1.0",
+        "runs": [
+            {
+                "tool": {
+                    "driver": {
+                        "name": "hetform",
+                        "version": __version__,
+                        "rules": [
+                            {"id": rid, "shortDescription": {"text": text}}
+                            for rid, text in rules.items()
+                        ],
+                    }
+                },
+                "results": results,
+            }
+        ],
+    }
+
+
+def render_sarif(reports: Sequence[FileReport]) -> str:
+    return json.dumps(sarif_document(reports), indent=2, allow_nan=False) + "\n"
+
+
+# ------------------------------------------------------------------ JUnit
+def render_junit(reports: Sequence[FileReport], *, strict: bool = False) -> str:
+    """JUnit XML: one testcase per file; ``<error>`` for a file that could not be read or
+    validated, ``<failure>`` for a failing verdict (with ``strict``, a warning too)."""
+    n_err = sum(r.status == STATUS_ERROR for r in reports)
+    n_fail = sum(failing(r, strict=strict) and r.status != STATUS_ERROR for r in reports)
+    counts = {"tests": str(len(reports)), "failures": str(n_fail), "errors": str(n_err)}
+    root = ET.Element("testsuites", {"name": "hetform", **counts})
+    suite = ET.SubElement(root, "testsuite", {"name": "hetform", **counts})
+    for rep in reports:
+        case = ET.SubElement(suite, "testcase", {"classname": "hetform", "name": rep.path})
+        if failing(rep, strict=strict):
+            bad = _failing_findings(rep, strict) or list(rep.findings)
+            tag = "error" if rep.status == STATUS_ERROR else "failure"
+            first = bad[0].message if bad else rep.status
+            more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+            el = ET.SubElement(
+                case,
+                tag,
+                {"message": first + more, "type": bad[0].rule if bad else rep.status},
+            )
+            el.text = "\n".join(finding_line(rep.path, f) for f in bad) + "\n"
+        if rep.findings:
+            out = ET.SubElement(case, "system-out")
+            out.text = "\n".join(finding_line(rep.path, f) for f in rep.findings) + "\n"
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(root, "unicode") + "\n"
+
+
+# ------------------------------------------------------------------ rules
+def render_rules() -> str:
+    """``rule-id  description``, one line per rule, spec rules first."""
+    width = max(len(r) for r in ALL_RULES)
+    return "".join(f"{rid:<{width}}  {text}\n" for rid, text in ALL_RULES.items())
+
+
+# ----------------------------------------------------------------- schema
+def _num_pair(desc: str, **item: object) -> dict[str, object]:
+    return {
+        "type": "array",
+        "description": desc,
+        "items": {"type": "number", **item},
+        "minItems": 2,
+        "maxItems": 2,
+    }
+
+
+def spec_schema() -> dict[str, object]:
+    """JSON Schema (draft 2020-12) of spec format 1, written from docs/spec.md.
+
+    It covers keys, types, enums and numeric bounds; the checks it cannot express
+    (agents named by edges exist, a constraint matching the sensing, YAML 1.1/1.2
+    ambiguity, a nonzero bearing, ...) are left to ``hetform check``.
+    """
+    agent_id = {
+        "type": "string",
+        "minLength": 1,
+        "pattern": r"^(?!\s)(?!.*->)(?!.*\s$)",
+        "description": "an agent id: not empty, no `->`, no spaces at its ends",
+    }
+    positive = {"type": "number", "exclusiveMinimum": 0}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "hetform spec, format version 1",
+        "description": "A formation of agents with distance / bearing sensing (docs/spec.md).",
+        "type": "object",
+        "required": ["hetform", "name", "agents", "edges"],
+        "additionalProperties": False,
+        "properties": {
+            "hetform": {"const": 1, "type": "integer", "description": "format version"},
+            "name": {
+                "type": "string",
+                "pattern": r"^[A-Za-z0-9_.-]+$",
+                "description": "name used in reports",
+            },
+            "description": {"type": "string"},
+            "dimension": {"const": 2, "type": "integer", "default": 2},
+            "agents": {
+                "type": "object",
+                "minProperties": 1,
+                "propertyNames": agent_id,
+                "additionalProperties": {"$ref": "#/$defs/agent"},
+            },
+            "edges": {"type": "array", "items": {"$ref": "#/$defs/edge"}},
+            "merge": {
+                "type": "array",
+                "minItems": 1,
+                "description": "construction order: the core first, then the agents joining",
+                "prefixItems": [{"$ref": "#/$defs/mergeItem", "minItems": 2}],
+                "items": {"$ref": "#/$defs/mergeItem"},
+            },
+            "design": {"$ref": "#/$defs/design"},
+        },
+        "$defs": {
+            "agentId": agent_id,
+            "agent": {
+                "type": "object",
+                "required": ["sensing"],
+                "additionalProperties": False,
+                "properties": {
+                    "sensing": {"enum": ["distance", "bearing"]},
+                    "position": _num_pair("sketch position [x, y]"),
+                },
+            },
+            "edge": {
+                "type": "object",
+                "required": ["from", "to"],
+                "additionalProperties": False,
+                "not": {"required": ["distance", "bearing"]},
+                "properties": {
+                    "from": {"$ref": "#/$defs/agentId"},
+                    "to": {"$ref": "#/$defs/agentId"},
+                    "distance": {**positive, "description": "desired distance |p_to - p_from|"},
+                    "bearing": _num_pair("direction of p_to - p_from, nonzero"),
+                    "gain": {**positive, "description": "control gain of this edge"},
+                },
+            },
+            "mergeItem": {
+                "type": "array",
+                "minItems": 1,
+                "items": {"$ref": "#/$defs/agentId"},
+            },
+            "design": {
+                "type": "object",
+                "additionalProperties": False,
+                "properties": {
+                    "min_rate": positive,
+                    "gain_range": _num_pair("[lo, hi] with 0 < lo < hi", exclusiveMinimum=0),
+                    "quoted_min_gains": {
+                        "type": "object",
+                        "propertyNames": {"type": "string", "pattern": r"^.+->.+$"},
+                        "additionalProperties": positive,
+                    },
+                },
+            },
+        },
+    }
+
+
+def render_schema() -> str:
+    return json.dumps(spec_schema(), indent=2) + "\n"

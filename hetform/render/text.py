@@ -1,0 +1,857 @@
+"""Rendering of results: human text (rich), JSON.
+
+Only this module and :mod:`hetform.cli` import rich.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+
+from rich.console import Console
+from rich.table import Table
+
+from hetform import __version__
+from hetform.analyses.check import STATUS_CERTIFIED, STATUS_FAILED, FileReport, GainsReport
+from hetform.core.model import Finding
+from hetform.geometry.structure import CASE_DESCRIPTIONS
+from hetform.synthesis import format_intervals
+
+_STATUS_STYLE = {STATUS_CERTIFIED: "bold green", STATUS_FAILED: "bold red", "error": "bold red"}
+_SEV_STYLE = {"error": "red", "warning": "yellow", "info": "cyan"}
+
+
+def json_document(reports: Sequence[FileReport]) -> dict[str, object]:
+    """The versioned JSON document of ``hetform check`` (schema: docs/spec.md, Output)."""
+    return {"tool": "hetform", "version": __version__, "files": [r.to_dict() for r in reports]}
+
+
+def render_json(reports: Sequence[FileReport]) -> str:
+    return json.dumps(json_document(reports), indent=2, allow_nan=False) + "\n"
+
+
+def finding_line(path: str, f: Finding) -> str:
+    """``path:line:col: severity: message [rule]`` (line/col omitted when unknown)."""
+    where = path
+    if f.line is not None:
+        where += f":{f.line}"
+        if f.column is not None:
+            where += f":{f.column}"
+    return f"{where}: {f.severity}: {f.message} [{f.rule}]"
+
+
+def print_findings(console: Console, path: str, findings: Sequence[Finding]) -> None:
+    """One ``path:line:col: severity: message [rule]`` line per finding, coloured by severity."""
+    for f in findings:
+        console.print(
+            finding_line(path, f), style=_SEV_STYLE.get(f.severity), highlight=False, markup=False
+        )
+
+
+def verdict_line(rep: FileReport) -> str:
+    """One line that says what the file is and whether it passed."""
+    head = f"{rep.path}: {rep.status}"
+    f = rep.formation
+    if f is None or rep.generic is None or rep.persistence is None or rep.shape is None:
+        errs = sum(1 for x in rep.findings if x.severity == "error")
+        return f"{head} ({errs} error(s) in the spec)"
+    g, p, s = rep.generic, rep.persistence, rep.shape
+    inf = rep.infinitesimal
+    rank = inf.rank if inf is not None else g.rank
+    parts = [
+        f"{f.n} agents, {f.m} edges, {f.formation_class}",
+        ("rigid" if g.rigid and (inf is None or inf.rigid) else "NOT rigid")
+        + f" (rank {rank}/{g.required_rank})",
+        {True: "persistent", False: "NOT persistent", None: "persistence undecided"}[p.persistent],
+        f"{p.structure}" + (f" [{', '.join(f.ids[i] for i in p.leaders)}]" if p.leaders else ""),
+        (
+            f"{s.count}{'+' if s.capped else ''} realization(s)"
+            if not rep.continuum
+            else "a continuum of realizations"
+        ),
+    ]
+    if rep.merge is not None and rep.merge.steps:
+        parts.append(
+            ("derived" if rep.merge.derived else "given") + f" merge order of "
+            f"{len(rep.merge.steps)} step{'s' if len(rep.merge.steps) != 1 else ''}"
+        )
+    sz = rep.stabilizability
+    if sz is not None:
+        parts.append(
+            "stability not evaluated (gains missing"
+            + {
+                True: "; every merge step can be stabilized)",
+                False: "; a merge step cannot be stabilized)",
+                None: ")",
+            }[sz.stabilizable]
+        )
+    return f"{head} — " + ", ".join(parts)
+
+
+def render_text(reports: Sequence[FileReport], console: Console, *, details: bool = True) -> None:
+    """Verdict line per file, then (with ``details``) tables, then the findings."""
+    for rep in reports:
+        console.print(
+            verdict_line(rep), style=_STATUS_STYLE.get(rep.status), highlight=False, markup=False
+        )
+        if details and rep.formation is not None:
+            _tables(rep, console)
+        print_findings(console, rep.path, rep.findings)
+        if details and len(reports) > 1:
+            console.print()
+    if len(reports) > 1:
+        n_ok = sum(r.status == STATUS_CERTIFIED for r in reports)
+        console.print(f"{n_ok} of {len(reports)} file(s) certified", highlight=False)
+
+
+def _tables(rep: FileReport, console: Console) -> None:
+    f = rep.formation
+    assert f is not None and rep.persistence is not None and rep.shape is not None
+    per, shp = rep.persistence, rep.shape
+    if f.n <= 60:
+        t = Table(title="agents", title_justify="left")
+        for c in ("agent", "sensing", "out-degree", "DOF", "position (selected realization)"):
+            t.add_column(c)
+        pos = shp.positions
+        tiny = 1e-9 * (float(abs(pos).max()) if pos is not None and pos.size else 1.0)
+        for i, a in enumerate(f.agents):
+            p = (
+                "-"
+                if pos is None
+                else "(" + ", ".join(f"{(0.0 if abs(x) < tiny else x):.4g}" for x in pos[i]) + ")"
+            )
+            t.add_row(a.id, a.sensing, str(per.out_degree[i]), str(per.dof[i]), p)
+        console.print(t)
+    if rep.merge is not None and rep.merge.steps and len(rep.merge.steps) <= 60:
+        t = Table(
+            title="merge order" + (" (derived)" if rep.merge.derived else ""), title_justify="left"
+        )
+        for c in ("step", "agents", "case", "new edges", "via", "rank"):
+            t.add_column(c)
+        for k, s in enumerate(rep.merge.steps):
+            t.add_row(
+                str(k),
+                ", ".join(f.ids[i] for i in s.agents),
+                s.case,
+                ", ".join(f.edge_key(f.edges[e]) for e in s.edges),
+                ", ".join(f.ids[i] for i in s.via) or "-",
+                f"{s.rank}/{s.required_rank}" + ("" if s.rigid else " NOT rigid"),
+            )
+        console.print(t)
+    inf = rep.infinitesimal
+    if inf is not None:
+        # the dense SVD's tail, or the sparse estimates of a construction (as in the JSON)
+        tail = inf.singular_values[-3:] if inf.method == "svd" else inf.smallest_singular_values
+        sv = (
+            "smallest singular values " + ", ".join(f"{x:.3g}" for x in tail)
+            if tail
+            else "singular values not computed"
+        )
+        how = "" if inf.method == "svd" or not tail else f" by {inf.singular_value_method}"
+        console.print(
+            f"rank at the target shape: {inf.rank}/{inf.required_rank} ({sv}{how}; "
+            f"tolerance {inf.rank_tol:g} x largest)",
+            highlight=False,
+            markup=False,
+        )
+    if shp.count:
+        dev = (
+            ""
+            if shp.sketch_deviation is None
+            else (f", sketch deviation {shp.sketch_deviation:.3g} of the diameter")
+        )
+        console.print(
+            f"realizations: {shp.count}{'+' if shp.capped else ''} by {shp.method}, selected "
+            f"#{shp.selected}, residual {shp.residual:.2g}{dev}",
+            highlight=False,
+            markup=False,
+        )
+
+
+def case_legend() -> str:
+    """Text explaining each merge case name."""
+    return "\n".join(f"{k}: {v}" for k, v in CASE_DESCRIPTIONS.items())
+
+
+# ------------------------------------------------------------------ gains
+def _g(x: float | None, none: str = "-") -> str:
+    return none if x is None else f"{x:.4g}"
+
+
+def _kstar(s: object) -> str:
+    st = s.min_gain_status  # type: ignore[attr-defined]
+    if st == "zero":
+        return "0"
+    if st == "boundary":
+        return _g(s.exact_min_gain)  # type: ignore[attr-defined]
+    if st == "below-range":
+        return "< range"
+    if st == "none":
+        return "NO GAIN"
+    return "-"
+
+
+def _paper(s: object, lo: float, hi: float) -> str:
+    p = s.paper  # type: ignore[attr-defined]
+    if not p.applicable:
+        return "n/a"
+    return "certifies " + format_intervals(p.intervals, lo, hi)
+
+
+def gains_rows(g: GainsReport) -> list[list[str]]:
+    """One row per merge step: the columns of :data:`GAINS_COLUMNS`."""
+    res, f = g.result, g.check.formation
+    assert res is not None and f is not None
+    lo, hi = res.search_range
+    rows = []
+    for s in res.steps:
+        rows.append(
+            [
+                str(s.index),
+                ", ".join(f.ids[a] for a in s.agents),
+                s.case,
+                ", ".join(f.edge_key(f.edges[k]) for k in s.edges),
+                _kstar(s),
+                format_intervals(s.stabilizing_intervals, lo, hi),
+                _paper(s, lo, hi),
+                _g(s.paper.quoted),
+                f"{_g(s.gain)} ({s.gain_source})",
+                _g(s.rate),
+                "yes" if s.certified else "NO",
+            ]
+        )
+    return rows
+
+
+GAINS_COLUMNS = [
+    "step",
+    "joining",
+    "case",
+    "new edges",
+    "exact k*",
+    "stabilizing k",
+    "Lemma 4 (paper)",
+    "paper quoted",
+    "gain",
+    "rate after",
+    "certified",
+]
+#: The text output splits the columns over two tables to fit a terminal.
+_TABLE_A = (0, 1, 2, 3, 8, 9, 10)
+_TABLE_B = (0, 4, 5, 6, 7)
+
+
+def render_gains_text(reports: Sequence[GainsReport], console: Console) -> None:
+    for g in reports:
+        res, f = g.result, g.check.formation
+        head = f"{g.path}: {g.status}"
+        if res is not None and res.final is not None:
+            head += (
+                f" — final decay rate {res.final.rate:.4g} "
+                f"({'certified' if res.final.certified else 'NOT certified'})"
+            )
+        console.print(head, style=_STATUS_STYLE.get(g.status), highlight=False, markup=False)
+        if res is not None and f is not None:
+            rows = gains_rows(g)
+            for title, cols in (
+                ("merge steps and the gains used", _TABLE_A),
+                (
+                    "exact gain analysis per step (earlier gains fixed, new edges "
+                    "share k) beside the paper's",
+                    _TABLE_B,
+                ),
+            ):
+                t = Table(title=title, title_justify="left")
+                for c in cols:
+                    t.add_column(GAINS_COLUMNS[c])
+                for row in rows:
+                    t.add_row(*[row[c] for c in cols])
+                console.print(t)
+            if res.final is not None:
+                _final_text(g, console)
+        print_findings(console, g.path, g.findings)
+
+
+def _final_text(g: GainsReport, console: Console) -> None:
+    res, f = g.result, g.check.formation
+    assert res is not None and f is not None and res.final is not None
+    fin = res.final
+    cert = fin.certificate
+    line = (
+        f"final formation: spectral abscissa {fin.spectral_abscissa:.6g}, decay rate {fin.rate:.6g}"
+    )
+    if cert is not None:
+        line += (
+            f"; Lyapunov certificate: lambda_min(P) = {cert.min_eig_P:.3g}, "
+            f"lambda_max(A^T P + P A) = {cert.max_eig_lyap:.3g}, "
+            f"{'re-checked' if cert.valid else 'FAILED re-check'}"
+        )
+    elif fin.evidence == "blocks" and fin.block_certificates:
+        ok = sum(c.valid for c in fin.block_certificates)
+        line += (
+            f"; evidence: a Lyapunov certificate per strongly connected block "
+            f"({ok} of {len(fin.block_certificates)} re-checked) of the block-triangular "
+            "reduced matrix (docs/theory.md sec. 15)"
+        )
+    console.print(line, highlight=False, markup=False)
+    if fin.slowest_modes:
+        console.print(
+            "slowest mode: " + fin.slowest_modes[0].description, highlight=False, markup=False
+        )
+    if res.maximize is not None:
+        console.print(
+            f"maximize-rate: rate {res.maximize.get('rate', 0):.6g} (the spec's/default "
+            f"gains give {_g(res.spec_rate)}); {res.maximize.get('method')}; "
+            f"{res.maximize.get('note', '')}",
+            highlight=False,
+            markup=False,
+        )
+    if res.margins and len(res.margins) <= 80:
+        lo, hi = res.search_range
+        t = Table(title="gain margins of the final formation (others fixed)", title_justify="left")
+        for c in ("edge(s)", "gain", "stable for", "at its own step", "note"):
+            t.add_column(c)
+        for mg in res.margins:
+            t.add_row(
+                ", ".join(f.edge_key(f.edges[k]) for k in mg.edges),
+                _g(mg.value),
+                format_intervals([mg.final], lo, hi),
+                "-" if mg.at_step is None else format_intervals([mg.at_step], lo, hi),
+                "narrower than at its step: a later step closed a cycle through it"
+                if mg.critical_later
+                else "",
+            )
+        console.print(t)
+
+
+def render_gains_json(reports: Sequence[GainsReport]) -> str:
+    doc = {"tool": "hetform", "version": __version__, "files": [g.to_dict() for g in reports]}
+    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
+def gains_markdown(g: GainsReport) -> str:
+    """A stability report a person can read and attach to a design review."""
+    res, f = g.result, g.check.formation
+    out: list[str] = []
+    name = g.check.name or g.path
+    out.append(f"# Stability report: {name}\n")
+    out.append(f"Spec: `{g.path}` — hetform {__version__} — verdict: **{g.status}**\n")
+    if res is None or f is None:
+        out.append("No synthesis was possible:\n")
+        out += [f"- {finding_line(g.path, x)}" for x in g.findings]
+        return "\n".join(out) + "\n"
+    lo, hi = res.search_range
+    rep = g.check
+    assert rep.generic is not None and rep.persistence is not None and rep.shape is not None
+    out.append("## Formation\n")
+    out.append(
+        f"- {f.n} agents, {f.m} edges, class {f.formation_class}; generic rank "
+        f"{rep.generic.rank}/{rep.generic.required_rank}"
+        + (f", rank at the target shape {rep.infinitesimal.rank}" if rep.infinitesimal else "")
+    )
+    out.append(
+        f"- persistent: {rep.persistence.persistent}; structure "
+        f"{rep.persistence.structure} ("
+        + ", ".join(f.ids[i] for i in rep.persistence.leaders)
+        + ")"
+    )
+    out.append(
+        f"- target shape: realization #{rep.shape.selected} of {rep.shape.count} "
+        f"({rep.shape.method}); constraint residual {rep.shape.residual:.2g}\n"
+    )
+    out.append("| agent | sensing | x | y |\n|---|---|---|---|")
+    pos = rep.shape.positions
+    assert pos is not None
+    for i, a in enumerate(f.agents):
+        out.append(f"| {a.id} | {a.sensing} | {pos[i, 0]:.6g} | {pos[i, 1]:.6g} |")
+    out.append("\n## Merge steps\n")
+    out.append(
+        "Each step adds agents to the formation so far; the gains of earlier steps are "
+        "fixed and the step's new edges share one gain k (scaled by the spec's ratios "
+        f"when the spec gives them). Search range [{lo:g}, {hi:g}].\n"
+    )
+    out.append("| " + " | ".join(GAINS_COLUMNS) + " |")
+    out.append("|" + "---|" * len(GAINS_COLUMNS))
+    for row in gains_rows(g):
+        out.append("| " + " | ".join(row) + " |")
+    out.append(
+        """
+- **exact k\\***: the infimum of the gains k that make the merged formation locally
+  exponentially stable, from root-finding on the spectral abscissa (interval ends refined to
+  relative precision {rtol:g}). "0" means stable at the bottom of the range and, to
+  first order, as k -> 0.
+- **Lemma 4 (paper)**: the gains for which the paper's sufficient condition
+  2 lambda_min(A+A^T) > |B+C^T|^2 lambda_max(D^-1) holds on the actual blocks (coordinates
+  relative to the anchor agent); "n/a" when its hypothesis (A+A^T > 0, D > 0) fails.
+- **paper quoted**: the number printed in the paper for this step, when known. It is a
+  sufficient bound derived with algebraic slips (docs/theory.md); the exact columns are what
+  is true of the model.
+""".format(rtol=res.tolerances.get("root_rtol", 0))
+    )
+    for s in res.steps:
+        if s.notes:
+            out += [f"- step {s.index}: {n}" for n in s.notes]
+    fin = res.final
+    if fin is not None:
+        out.append("## Final formation\n")
+        out.append(
+            f"- spectral abscissa {fin.spectral_abscissa:.6g}, decay rate {fin.rate:.6g}, "
+            f"certified: **{'yes' if fin.certified else 'NO'}**"
+        )
+        if fin.certificate is not None:
+            c = fin.certificate
+            out.append(
+                f"- Lyapunov certificate on the reduced coordinates: lambda_min(P) = "
+                f"{c.min_eig_P:.4g} > 0, lambda_max(A^T P + P A) = {c.max_eig_lyap:.4g} < 0, "
+                f"certified decay rate {c.margin:.4g}; re-checked independently: "
+                f"{'passed' if c.valid else 'FAILED'}"
+            )
+        elif fin.evidence == "blocks" and fin.block_certificates:
+            ok = sum(c.valid for c in fin.block_certificates)
+            out.append(
+                f"- evidence: a Lyapunov certificate per strongly connected block of the "
+                f"block-triangular reduced matrix, {ok} of {len(fin.block_certificates)} "
+                "re-checked independently; the whole is Hurwitz because its spectrum is the union "
+                "of the blocks' (docs/theory.md sec. 15)"
+            )
+        if fin.eigenvalues:
+            ev = ", ".join(f"{z.real:.4g}{z.imag:+.3g}j" for z in fin.eigenvalues[:6])
+            out.append(f"- slowest eigenvalues: {ev}")
+        for mode in fin.slowest_modes[:2]:
+            out.append(f"- mode: {mode.description}")
+        if res.maximize is not None:
+            out.append(
+                f"- maximize-rate: rate {res.maximize.get('rate', 0):.6g} "
+                f"(before: {_g(res.spec_rate)}); {res.maximize.get('method')}"
+            )
+        out.append("\n### Gain margins (each gain varied alone, the others fixed)\n")
+        out.append("| edge(s) | gain | final formation stable for | at its own step | |")
+        out.append("|---|---|---|---|---|")
+        for mg in res.margins:
+            out.append(
+                "| "
+                + ", ".join(f.edge_key(f.edges[k]) for k in mg.edges)
+                + f" | {_g(mg.value)} | {format_intervals([mg.final], lo, hi)} | "
+                + ("-" if mg.at_step is None else format_intervals([mg.at_step], lo, hi))
+                + " | "
+                + ("**critical later**" if mg.critical_later else "")
+                + " |"
+            )
+    out.append("\n## Gains to use\n")
+    out.append("| edge | gain |\n|---|---|")
+    for k, e in enumerate(f.edges):
+        out.append(f"| {f.edge_key(e)} | {_g(res.gains[k])} |")
+    if g.findings:
+        out.append("\n## Findings\n")
+        out += [f"- {x.severity}: {x.message} [{x.rule}]" for x in g.findings]
+    tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())
+    out.append(f"\nTolerances: {tol}.\n")
+    return "\n".join(out) + "\n"
+
+
+# ---- simulate / equilibria (issue 4)
+# Rich text and JSON rendering of hetform.nonlinear.simulate and hetform.nonlinear.equilibria results.
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f}%"
+
+
+def simulate_json(result: object, formation: object) -> str:
+    """``{"runs": [...], "summary": {...}, ...}`` of a SimulationResult (schema: docs/spec.md)."""
+    return json.dumps(result.to_dict(formation), indent=2, allow_nan=False) + "\n"  # type: ignore[attr-defined]
+
+
+def sweep_json(result: object, formation: object) -> str:
+    """``{"sigmas": [...], "fractions": [...], ...}`` of a SweepResult (schema: docs/spec.md)."""
+    return json.dumps(result.to_dict(formation), indent=2, allow_nan=False) + "\n"  # type: ignore[attr-defined]
+
+
+def equilibria_json(result: object, formation: object) -> str:
+    """``{"equilibria": [...], "starts": N, "seed": S, ...}`` of an EquilibriaResult."""
+    return json.dumps(result.to_dict(formation), indent=2, allow_nan=False) + "\n"  # type: ignore[attr-defined]
+
+
+def render_simulate_text(path: str, sim: object, formation: object, console: Console) -> None:
+    """Verdict line, outcome fractions, per-run table (up to 50 runs) and the cost per run."""
+    from hetform.nonlinear.simulate import OUTCOMES, SimulationResult
+
+    assert isinstance(sim, SimulationResult)
+    runs = sim.runs
+    n_des = sum(1 for r in runs if r.outcome == "desired")
+    head = f"{path}: {n_des}/{len(runs)} run(s) converged to the desired shape"
+    if sim.sigma is not None:
+        head += f" (perturbation sigma {sim.sigma:g} x diameter, seed {sim.seed})"
+    console.print(
+        head,
+        style="bold green" if n_des == len(runs) else "bold red",
+        highlight=False,
+        markup=False,
+    )
+    t = Table(title="outcomes", title_justify="left")
+    for col in ("outcome", "runs", "fraction"):
+        t.add_column(col)
+    for o in OUTCOMES:
+        k = sum(1 for r in runs if r.outcome == o)
+        if k:
+            causes = sorted({r.cause for r in runs if r.cause is not None})
+            label = o + (f" ({', '.join(causes)})" if o == "unsettled" and causes else "")
+            t.add_row(label, str(k), _pct(sim.summary[o]))
+    console.print(t)
+    if len(runs) <= 20:
+        rt = Table(title="runs", title_justify="left")
+        for col in ("run", "outcome", "time to converge", "final error", "why"):
+            rt.add_column(col)
+        for i, r in enumerate(runs):
+            rt.add_row(
+                str(i),
+                r.outcome,
+                "-" if r.time is None else f"{r.time:.4g}",
+                f"{r.final_error:.2e}",
+                r.reason,
+            )
+        console.print(rt)
+    notes: dict[tuple[str, tuple[str, ...]], tuple[object, object]] = {}
+    for r in runs:
+        c = r.classification
+        if c is not None and r.outcome in ("undesired", "moving"):
+            key = (r.outcome, tuple(v.edge for v in c.violated))
+            notes.setdefault(key, (r, c))
+    for (o, edges), (run, cl) in notes.items():
+        st = "stable" if getattr(run, "stable", None) else "unstable"
+        console.print(
+            f"{o} ({st}): violates {', '.join(edges)}; " + "; ".join(getattr(cl, "notes", ())),
+            highlight=False,
+            markup=False,
+        )
+    console.print(
+        f"horizon t_end = {sim.t_end:.4g}, convergence tolerance {sim.tol:g} on every "
+        f"constraint error; {sim.method} (rtol {sim.tolerances.get('rtol', 0):g}), "
+        f"{'vectorised' if sim.vectorized else 'one run at a time'}; cost "
+        f"{sim.wall_time:.3g} s wall for {len(runs)} run(s) = {sim.cost_per_run:.3g} s per run",
+        highlight=False,
+        markup=False,
+    )
+
+
+def render_sweep_text(path: str, sw: object, console: Console) -> None:
+    """Fraction of each outcome per sigma and the largest sigma with 100 % desired."""
+    from hetform.nonlinear.simulate import OUTCOMES, SweepResult
+
+    assert isinstance(sw, SweepResult)
+    lc = sw.largest_certain
+    head = f"{path}: basin estimate: " + (
+        f"every run converged to the desired shape up to sigma {lc:g} x diameter"
+        if lc is not None
+        else "some runs failed to converge already at the smallest sigma"
+    )
+    console.print(head, style="bold", highlight=False, markup=False)
+    t = Table(title="fraction of runs per outcome", title_justify="left")
+    t.add_column("sigma")
+    for o in OUTCOMES:
+        t.add_column(o)
+    t.add_column("runs")
+    t.add_column("s per run")
+    for s, r in zip(sw.sigmas, sw.results, strict=True):
+        t.add_row(
+            f"{s:g}",
+            *[_pct(r.summary[o]) for o in OUTCOMES],
+            str(len(r.runs)),
+            f"{r.cost_per_run:.3g}",
+        )
+    console.print(t)
+    if sw.results:
+        r0 = sw.results[0]
+        total = sum(r.wall_time for r in sw.results)
+        runs = sum(len(r.runs) for r in sw.results)
+        console.print(
+            f"seed {r0.seed} (the same normal draws scaled per sigma), t_end = {r0.t_end:.4g}, "
+            f"tolerance {r0.tol:g}; cost {total:.3g} s wall for {runs} runs = "
+            f"{total / max(runs, 1):.3g} s per run",
+            highlight=False,
+            markup=False,
+        )
+
+
+def render_equilibria_text(path: str, res: object, formation: object, console: Console) -> None:
+    """One row per relative equilibrium, then what holds each undesired one together."""
+    from hetform.core.model import Formation
+    from hetform.nonlinear.equilibria import EquilibriaResult
+
+    assert isinstance(res, EquilibriaResult) and isinstance(formation, Formation)
+    eqs = res.equilibria
+    bad = [e for e in eqs if e.kind != "desired" and e.stable]
+    head = (
+        f"{path}: {len(eqs)} distinct relative equilibri{'um' if len(eqs) == 1 else 'a'} "
+        f"from {res.starts} random starts (seed {res.seed}) + the realizations; "
+        f"{len(bad)} attractive besides the desired shape"
+    )
+    console.print(head, style="bold red" if bad else "bold green", highlight=False, markup=False)
+    t = Table(title="equilibria and moving formations (modulo translation)", title_justify="left")
+    for col in ("#", "kind", "moving", "stable", "spectral abscissa", "violated", "hits"):
+        t.add_column(col)
+    for i, e in enumerate(eqs):
+        c = e.classification
+        mv = f"yes, v = ({e.velocity[0]:.4g}, {e.velocity[1]:.4g})" if c.moving else "no"
+        kind = c.kind + ("" if c.realization is None else f" #{c.realization}")
+        t.add_row(
+            str(i),
+            kind,
+            mv,
+            "yes" if e.stable else "no",
+            f"{e.spectral_abscissa:.4g}",
+            ", ".join(v.edge for v in c.violated) or "-",
+            str(e.hits),
+        )
+    console.print(t)
+    for i, e in enumerate(eqs):
+        c = e.classification
+        if c.kind != "undesired":
+            continue
+        pos = ", ".join(
+            f"{formation.ids[k]} ({e.positions[k, 0]:.4g}, {e.positions[k, 1]:.4g})"
+            for k in range(formation.n)
+        )
+        console.print(f"#{i}: {pos}", highlight=False, markup=False)
+        for v in c.violated:
+            console.print(f"  {v.edge}: {v.detail}", highlight=False, markup=False)
+        for note in c.notes:
+            console.print(f"  {note}", highlight=False, markup=False)
+    tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())
+    console.print(
+        f"{res.converged} start(s) converged, {res.rejected} rejected (residual above "
+        f"tolerance or no convergence); tolerances: {tol}",
+        highlight=False,
+        markup=False,
+    )
+
+
+# ---- robustness (issue 7)
+# Rich text, JSON and Markdown rendering of hetform.analyses.robustness results.
+from hetform.analyses.robustness import SAFE_DEFINITION, RobustnessResult, StepMode  # noqa: E402
+
+#: Stable assignments listed one per line in text and Markdown (JSON has all).
+ROBUST_LIST_LIMIT = 64
+
+
+def _yn(x: bool | None) -> str:
+    return "-" if x is None else ("yes" if x else "NO")
+
+
+def _rate(x: float | None) -> str:
+    return "-" if x is None else f"{x:.4g}"
+
+
+def _robust_ids(res: RobustnessResult, agents: Sequence[int]) -> str:
+    ids = res.formation.ids
+    return "{" + ", ".join(ids[i] for i in agents) + "}"
+
+
+def _single_note(res: RobustnessResult, i: int) -> str:
+    s = res.single[i]
+    note = s.reasons[0] if s.reasons else ""
+    if not s.safe:
+        ids = res.formation.ids
+        with_ = ", ".join(ids[j] for j in res.partners(i))
+        note += f"; safe together with: {with_ or 'no single neighbour'}"
+    return note
+
+
+def robustness_summary(res: RobustnessResult) -> str:
+    """One line: may every agent switch alone, how many assignments were evaluated and are safe."""
+    f = res.formation
+    ok = sum(1 for s in res.single if s.safe)
+    a = res.assignments
+    how = "exhaustive" if a.exhaustive else "not exhaustive"
+    return (
+        f"{f.path}: {'every agent may switch alone' if ok == f.n else 'NOT every agent may switch alone'}"
+        f" ({ok} of {f.n} single switches safe); assignments: {a.evaluated} of {a.total} evaluated "
+        f"({how}), {a.stable} safe; "
+        + (
+            "gains from the spec"
+            if res.gains_source == "spec"
+            else "gains synthesized as by `hetform gains`"
+        )
+    )
+
+
+def robustness_json(res: RobustnessResult) -> str:
+    """Versioned JSON document of ``hetform robustness`` (schema: docs/spec.md)."""
+    doc = {"tool": "hetform", "version": __version__, **res.to_dict()}
+    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
+def _robust_rows(res: RobustnessResult) -> tuple[list[list[str]], list[list[str]], list[list[str]]]:
+    f = res.formation
+    single = []
+    for i, s in enumerate(res.single):
+        single.append(
+            [
+                f.ids[i],
+                s.modes[i],
+                s.formation_class + (" (changed)" if s.class_changed else ""),
+                _yn(s.rigid),
+                _yn(s.persistent),
+                _yn(s.certified),
+                _rate(s.rate),
+                _yn(s.safe),
+                _single_note(res, i),
+            ]
+        )
+    pairs = []
+    for p in res.pairs:
+        pairs.append(
+            [
+                f"{f.ids[p.i]}, {f.ids[p.j]}",
+                ", ".join(f.edge_key(f.edges[k]) for k in p.edges),
+                _yn(p.alone[0]),
+                _yn(p.alone[1]),
+                _yn(p.together.safe),
+                _rate(p.together.rate),
+                p.category,
+            ]
+        )
+    merge = []
+    for m in res.merge:
+
+        def cell(s: StepMode) -> str:
+            txt = "yes" if s.certified else ("NO (not rigid)" if not s.rigid else "NO")
+            return f"{txt} {_rate(s.spectral_abscissa)}" + (" (spec)" if s.spec_mode else "")
+
+        merge.append(
+            [str(m.index), f.ids[m.agent], m.case, cell(m.distance), cell(m.bearing), _yn(m.both)]
+        )
+    return single, pairs, merge
+
+
+_ROBUST_SINGLE_COLS = [
+    "agent",
+    "switched to",
+    "class",
+    "rigid",
+    "persistent",
+    "certified",
+    "rate",
+    "safe",
+    "note",
+]
+_ROBUST_PAIR_COLS = [
+    "agents",
+    "edges",
+    "first alone",
+    "second alone",
+    "together",
+    "rate",
+    "category",
+]
+_ROBUST_MERGE_COLS = ["step", "joining", "case", "distance mode", "bearing mode", "both"]
+_ROBUST_MERGE_LEGEND = (
+    "merge cells: certified? and the spectral abscissa of the formation after the step; "
+    "(spec) marks the spec's own mode"
+)
+
+
+def _stable_lines(res: RobustnessResult) -> list[str]:
+    a = res.assignments
+    return [_robust_ids(res, r.switched) + f" rate {_rate(r.rate)}" for r in a.records if r.safe]
+
+
+def render_robustness_text(res: RobustnessResult, console: Console) -> None:
+    """Verdict line, single-switch, pair and merge-step tables, the safe assignments."""
+    console.print(robustness_summary(res), highlight=False, markup=False)
+    ident = res.identity
+    console.print(
+        f"the spec itself: rigid {_yn(ident.rigid)}, persistent {_yn(ident.persistent)}, "
+        f"certified {_yn(ident.certified)}, rate {_rate(ident.rate)}",
+        highlight=False,
+        markup=False,
+    )
+    single, pairs, merge = _robust_rows(res)
+    for title, cols, rows in (
+        ("single switches (one agent in the other mode)", _ROBUST_SINGLE_COLS, single),
+        ("neighbouring pairs switched together", _ROBUST_PAIR_COLS, pairs),
+        ("merge steps: the joining agent in either mode", _ROBUST_MERGE_COLS, merge),
+    ):
+        if not rows:
+            continue
+        # the single-switch notes go below the table: a narrow column would wrap them
+        notes = cols is _ROBUST_SINGLE_COLS
+        t = Table(title=title, title_justify="left")
+        for c in cols[:-1] if notes else cols:
+            t.add_column(c, overflow="fold")
+        for r in rows:
+            t.add_row(*(r[:-1] if notes else r))
+        console.print(t)
+        if notes:
+            for r in rows:
+                if r[-1]:
+                    console.print(f"  {r[0]}: {r[-1]}", highlight=False, markup=False)
+        if cols is _ROBUST_MERGE_COLS:
+            console.print(_ROBUST_MERGE_LEGEND, highlight=False, markup=False)
+    a = res.assignments
+    console.print(f"assignments: {a.strategy}", highlight=False, markup=False)
+    lines = _stable_lines(res)
+    console.print(
+        f"safe assignments (switched agents), {len(lines)} of {a.evaluated} evaluated"
+        + (f", first {ROBUST_LIST_LIMIT}:" if len(lines) > ROBUST_LIST_LIMIT else ":"),
+        highlight=False,
+        markup=False,
+    )
+    for ln in lines[:ROBUST_LIST_LIMIT]:
+        console.print("  " + ln, highlight=False, markup=False)
+    if a.skipped_stability:
+        console.print(
+            f"{a.skipped_stability} assignment(s) not generically rigid: stability not evaluated",
+            highlight=False,
+            markup=False,
+        )
+    for note in res.notes:
+        console.print(f"note: {note}", highlight=False, markup=False)
+
+
+def robustness_markdown(res: RobustnessResult, *, standalone: bool = True) -> str:
+    """The "Sensing-mode robustness" section of a stability report (Markdown).
+
+    With ``standalone`` it has its own title; without, it is a ``##`` section to
+    append to :func:`gains_markdown`.
+    """
+    f = res.formation
+    out: list[str] = []
+    if standalone:
+        out.append(f"# Sensing-mode robustness: {f.name}\n")
+        out.append(f"Spec: `{f.path}` — hetform {__version__}\n")
+    else:
+        out.append("## Sensing-mode robustness\n")
+    out.append(robustness_summary(res) + ".\n")
+    out.append(
+        f"Each agent is switched to the other sensing mode on the same target shape and gains; "
+        f"{SAFE_DEFINITION}.\n"
+    )
+    single, pairs, merge = _robust_rows(res)
+    h = "##" if standalone else "###"
+    for title, cols, rows in (
+        ("Single switches", _ROBUST_SINGLE_COLS, single),
+        ("Neighbouring pairs", _ROBUST_PAIR_COLS, pairs),
+        ("Switching during the merge", _ROBUST_MERGE_COLS, merge),
+    ):
+        if not rows:
+            continue
+        out.append(f"{h} {title}\n")
+        out.append("| " + " | ".join(cols) + " |")
+        out.append("|" + "---|" * len(cols))
+        out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
+        out.append("")
+        if cols is _ROBUST_MERGE_COLS:
+            out.append(_ROBUST_MERGE_LEGEND + ".\n")
+    a = res.assignments
+    out.append(f"{h} Sensing assignments\n")
+    out.append(f"{a.strategy}. Safe: {a.stable} of {a.evaluated} evaluated.\n")
+    lines = _stable_lines(res)
+    out += [f"- {ln}" for ln in lines[:ROBUST_LIST_LIMIT]]
+    if len(lines) > ROBUST_LIST_LIMIT:
+        out.append(f"- ... {len(lines) - ROBUST_LIST_LIMIT} more (see `--format json`)")
+    for note in res.notes:
+        out.append(f"\nNote: {note}")
+    tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())
+    out.append(f"\nTolerances: {tol}.\n")
+    return "\n".join(out) + "\n"

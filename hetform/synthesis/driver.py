@@ -1,0 +1,521 @@
+"""Gain synthesis over a merge order: :func:`synthesize` and :func:`certify_steps`."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from hetform.core.model import Finding, Formation
+from hetform.core.threads import one_blas_thread
+from hetform.dynamics import (
+    Stability,
+    edge_blocks,
+    stability,
+)
+from hetform.geometry.structure import MergeResult, MergeStep
+from hetform.synthesis import findings, settings
+from hetform.synthesis.components import BlockCache, ComponentTracker, GainView
+from hetform.synthesis.findings import degenerate_step
+from hetform.synthesis.margins import final_abscissa, gain_margins
+from hetform.synthesis.maximize import maximize_rate
+from hetform.synthesis.paper import paper_condition
+from hetform.synthesis.pencil import Pencil
+from hetform.synthesis.results import (
+    GainsResult,
+    Interval,
+    Margin,
+    PaperCondition,
+    StepGains,
+    StepStability,
+)
+from hetform.synthesis.system import StepSystem
+
+
+def default_gain(intervals: Sequence[Interval], ref: float, lo: float, hi: float) -> float | None:
+    """The default rule: the reference gain if it sits safely inside a stabilizing interval,
+    else the nearest safe point (in log scale) of the nearest interval."""
+    best: tuple[float, float] | None = None
+    for iv in intervals:
+        a = lo if iv.low is None else iv.low * settings.SAFETY
+        b = hi if iv.high is None else iv.high / settings.SAFETY
+        if a > b:  # narrow interval: its geometric middle
+            lo_, hi_ = (iv.low or lo), (iv.high or hi)
+            a = b = math.sqrt(lo_ * hi_)
+        k = min(max(ref, a), b)
+        d = abs(math.log(k / ref))
+        if best is None or d < best[0]:
+            best = (d, k)
+    return None if best is None else best[1]
+
+
+@dataclass
+class _Run:
+    """The state of one :func:`synthesize` run: inputs, the gains chosen so far, the caches."""
+
+    formation: Formation
+    target: np.ndarray
+    lo: float
+    hi: float
+    min_rate: float | None
+    quoted: dict[str, float]
+    use_structure: bool
+    unit: np.ndarray = field(init=False)
+    spec_gains: list[float | None] = field(init=False)
+    gains: list[float | None] = field(init=False)
+    ref: float = field(init=False)
+    cache: BlockCache = field(default_factory=BlockCache)
+    placed: list[int] = field(default_factory=list)
+    findings: list[Finding] = field(default_factory=list)
+    steps: list[StepGains] = field(default_factory=list)
+    #: edge -> the stabilizing interval of its step that holds the chosen gain
+    step_intervals: dict[int, Interval] = field(default_factory=dict)
+    tracker: ComponentTracker = field(init=False)
+
+    def __post_init__(self) -> None:
+        f = self.formation
+        self.unit = edge_blocks(f, self.target, np.ones(f.m))
+        self.spec_gains = [e.gain for e in f.edges]
+        given = [g for g in self.spec_gains if g is not None]
+        self.ref = float(np.median(given)) if given else 1.0
+        self.gains = list(self.spec_gains)
+        self.tracker = ComponentTracker(f)
+
+    def system(
+        self,
+        fixed: GainView,
+        free: dict[int, float],
+        dirty: frozenset[int],
+        certify: bool = False,
+        eig_hint: Pencil | None = None,
+    ) -> StepSystem:
+        """The placed agents' system (assembled from the tracker unless ``use_structure`` is off)."""
+        return StepSystem(
+            self.formation,
+            self.target,
+            self.placed,
+            fixed,
+            free,
+            self.unit,
+            self.cache,
+            dirty,
+            certify,
+            structure=self.tracker if self.use_structure else None,
+            eig_hint=eig_hint,
+        )
+
+
+@one_blas_thread
+def synthesize(
+    formation: Formation,
+    target: np.ndarray,
+    merge: MergeResult,
+    *,
+    gain_range: tuple[float, float] | None = None,
+    min_rate: float | None = None,
+    maximize_rate: bool = False,
+    per_edge: bool = False,
+    quoted: dict[str, float] | None = None,
+    margins: bool = True,
+    use_structure: bool = True,
+    progress: Callable[[float, float], None] | None = None,
+) -> GainsResult:
+    """Per-step exact minimal gains, gains to use, certificates and final margins.
+
+    Parameters
+    ----------
+    formation : Formation
+        Gains given in the spec are used as given; missing ones are chosen.
+    target : ndarray (n, 2)
+        The selected realization.
+    merge : MergeResult
+        The merge order (given or derived) from :func:`hetform.geometry.structure.merge_order`.
+    gain_range : (lo, hi), optional
+        Search range (default spec ``design.gain_range`` or :data:`settings.SEARCH_RANGE`).
+    min_rate : float, optional
+        Required decay rate of every merged formation (default spec ``design.min_rate``).
+    maximize_rate : bool
+        Choose the free gains to maximise the final decay rate (per step group,
+        or per edge with ``per_edge``).
+    quoted : dict, optional
+        Edge key -> minimal gain quoted by the paper, shown beside hetform's.
+    use_structure : bool
+        Assemble only the changed components from the incremental SCC structure
+        (:class:`ComponentTracker`; default).  False rebuilds every step's components from
+        scratch (the generic path; for cross-checks).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each merge step and once more when
+        the final formation's certificate and margins are done (``total`` = steps + 1).
+
+    Returns
+    -------
+    GainsResult
+    """
+    design = formation.design
+    lo, hi = gain_range or tuple(design.get("gain_range") or settings.SEARCH_RANGE)  # type: ignore[misc,arg-type]
+    if min_rate is None and design.get("min_rate") is not None:
+        min_rate = float(design["min_rate"])  # type: ignore[arg-type]
+    run = _Run(formation, target, float(lo), float(hi), min_rate, dict(quoted or {}), use_structure)
+    total = len(merge.steps) + 1
+
+    def tick(done: int) -> None:
+        if progress is not None:
+            progress(float(done), float(total))
+
+    for si, st in enumerate(merge.steps):
+        if si:
+            tick(si)
+        run.steps.append(_step(run, si, st))
+    tick(len(merge.steps))
+    final, spec_rate, maxinfo = _final(run, merge, maximize_rate, per_edge)
+    marg = _final_margins(run, merge, final, per_edge) if margins else []
+    tick(total)
+    return GainsResult(
+        steps=tuple(run.steps),
+        gains=tuple(run.gains),
+        final=final,
+        margins=tuple(marg),
+        search_range=(run.lo, run.hi),
+        min_rate=run.min_rate,
+        findings=tuple(run.findings),
+        maximize=maxinfo,
+        spec_rate=spec_rate,
+        tolerances={
+            "root_rtol": settings.ROOT_RTOL,
+            "stability_rtol": settings.STABILITY_RTOL,
+            "grid_points": settings.GRID_POINTS,
+            "kron_limit": settings.KRON_LIMIT,
+            "safety": settings.SAFETY,
+        },
+    )
+
+
+def _step(run: _Run, si: int, st: MergeStep) -> StepGains:
+    """One merge step: its stabilizing set, minimal gain, gain to use, certificate, Lemma 4."""
+    f, gains, lo, hi = run.formation, run.gains, run.lo, run.hi
+    run.placed = run.placed + list(st.agents)
+    dirty = run.tracker.place(st.agents)
+    new = list(st.edges)
+    missing = [k for k in new if gains[k] is None]
+    if missing:
+        free = {k: 1.0 for k in missing}
+    elif new:
+        # every new gain is given: the analysis variable scales them together and is
+        # measured in units of the first new edge's gain (k = that gain)
+        k0 = float(gains[new[0]])  # type: ignore[arg-type]
+        free = {k: float(gains[k]) / k0 for k in new}  # type: ignore[arg-type]
+    else:
+        free = {}
+    fixed = GainView(gains, run.tracker.active, free)
+    sysm = run.system(fixed, free, dirty)
+    label = findings.step_label(f, si, st)
+    notes: list[str] = []
+    why_degenerate = degenerate_step(f, run.target, st)
+    if why_degenerate:
+        run.findings.append(findings.degenerate(label, why_degenerate))
+        notes.append(why_degenerate)
+    if not free:
+        done = run.system(fixed, {}, dirty, certify=True)
+        return StepGains(
+            si,
+            st.agents,
+            st.case,
+            tuple(new),
+            (),
+            (),
+            (),
+            None,
+            "fixed",
+            PaperCondition(False, "no new edges", None),
+            None,
+            "fixed",
+            done.alpha_const,
+            done.certified,
+            sysm.size,
+            method="none",
+        )
+    # the fast path's one eigendecomposition is taken at the gain likely to be used
+    k_ref = run.ref if missing else float(gains[new[0]])  # type: ignore[arg-type]
+    found = sysm.stabilizing_set(0.0, lo, hi, k_ref)
+    intervals = found.intervals
+    status, kmin = _min_gain(sysm, st, intervals, lo, notes)
+    if st.case == "unilateral" and not intervals and sysm.alpha_const >= 0:
+        notes.append(
+            "the formation before this step is not stable; a unilateral step cannot change that"
+        )
+    kmr, rate_intervals, best_k, best_rate = _rate_target(run, sysm, label, k_ref)
+    if missing:
+        gk, source, least = _choose_gain(
+            run, sysm, label, intervals, rate_intervals, why_degenerate
+        )
+        if least is not None:
+            best_k, best_rate = least
+        for k in missing:
+            gains[k] = gk * free[k]  # type: ignore[operator]
+    else:
+        source = "spec"
+        gk = float(gains[new[0]])  # type: ignore[arg-type]
+        _check_spec_gain(run, sysm, label, new, gk, intervals, rate_intervals)
+    a_chosen = certified = None
+    if gk is not None:
+        done = run.system(GainView(gains, run.tracker.active), {}, dirty, True, sysm.pencil)
+        a_chosen, certified = done.alpha_const, done.certified
+    paper = _paper(run, st, fixed, free, gk, new)
+    here = next((iv for iv in intervals if gk is not None and iv.contains(gk)), None)
+    for k in new:
+        if here is not None:  # no entry: the step's gain is not stabilizing
+            run.step_intervals[k] = here
+    return StepGains(
+        index=si,
+        agents=st.agents,
+        case=st.case,
+        edges=tuple(new),
+        free_edges=tuple(free),
+        weights=tuple(free.values()),
+        stabilizing_intervals=tuple(intervals),
+        exact_min_gain=kmin,
+        min_gain_status=status,
+        paper=paper,
+        gain=gk,
+        gain_source=source,
+        spectral_abscissa=a_chosen,
+        certified=bool(certified),
+        block_size=sysm.size,
+        method=found.method,
+        min_rate_gain=kmr,
+        best_rate=best_rate,
+        best_rate_gain=best_k,
+        notes=tuple(notes),
+    )
+
+
+def _min_gain(
+    sysm: StepSystem, st: MergeStep, intervals: Sequence[Interval], lo: float, notes: list[str]
+) -> tuple[str, float | None]:
+    """``(min_gain_status, exact minimal gain)`` of a step (see :class:`StepGains`)."""
+    if not intervals:
+        return "none", None
+    if intervals[0].low is not None:
+        return "boundary", intervals[0].low
+    if sysm.stable_below(lo):
+        # stable at the bottom of the range and, to first order, for every smaller k
+        if st.case == "unilateral" and len(st.agents) == 1:
+            notes.append(
+                "unilateral: the joining agent's block -k sum_e M_e decouples and "
+                "is stable for every k > 0 (Proposition 3)"
+            )
+        return "zero", 0.0
+    return "below-range", None
+
+
+def _rate_target(
+    run: _Run, sysm: StepSystem, label: str, k_ref: float
+) -> tuple[float | None, tuple[Interval, ...], float | None, float | None]:
+    """The design target ``min_rate``: ``(least gain reaching it, the gains reaching it,
+    best gain, best rate)`` -- the last two only when no gain reaches it (a finding)."""
+    if run.min_rate is None:
+        return None, (), None, None
+    rate_intervals = sysm.stabilizing_set(run.min_rate, run.lo, run.hi, k_ref).intervals
+    if rate_intervals:
+        low = rate_intervals[0].low
+        return (low if low is not None else run.lo), rate_intervals, None, None
+    best_k, best_rate = sysm.best_rate(run.lo, run.hi)
+    run.findings.append(
+        findings.rate_unreachable(label, run.min_rate, run.lo, run.hi, best_rate, best_k)
+    )
+    return None, rate_intervals, best_k, best_rate
+
+
+def _choose_gain(
+    run: _Run,
+    sysm: StepSystem,
+    label: str,
+    intervals: Sequence[Interval],
+    rate_intervals: Sequence[Interval],
+    why_degenerate: str,
+) -> tuple[float, str, tuple[float, float] | None]:
+    """The gain of a step's missing edges: ``(gain, source, (best k, best rate) or None)``.
+
+    The default rule (:func:`default_gain`) over the gains reaching ``min_rate`` when there
+    are some, else over the stabilizing ones; when no gain stabilizes, the least unstable
+    one (a finding) so that the later steps can still be analysed.
+    """
+    use = rate_intervals if (run.min_rate is not None and rate_intervals) else intervals
+    gk = default_gain(use, run.ref, run.lo, run.hi)
+    source = "min-rate" if use is rate_intervals and rate_intervals else "default"
+    if gk is not None:
+        return gk, source, None
+    best_k, best_rate = sysm.best_rate(run.lo, run.hi)
+    run.findings.append(
+        findings.no_stabilizing_gain(label, run.lo, run.hi, best_k, best_rate, why_degenerate)
+    )
+    return best_k, "none", (best_k, best_rate)
+
+
+def _check_spec_gain(
+    run: _Run,
+    sysm: StepSystem,
+    label: str,
+    new: list[int],
+    gk: float,
+    intervals: Sequence[Interval],
+    rate_intervals: Sequence[Interval],
+) -> None:
+    """Findings for a step whose gains the spec gives: below the required rate, not stabilizing."""
+    f, lo, hi = run.formation, run.lo, run.hi
+    if (
+        run.min_rate is not None
+        and rate_intervals
+        and not any(iv.contains(gk) for iv in rate_intervals)
+    ):
+        run.findings.append(
+            findings.spec_rate_too_low(
+                label, f, new[0], -sysm.alpha(gk), run.min_rate, rate_intervals, lo, hi
+            )
+        )
+    if not any(iv.contains(gk) for iv in intervals):
+        run.findings.append(
+            findings.spec_unstable(label, f, new, run.gains, sysm.alpha(gk), intervals, lo, hi)
+        )
+
+
+def _paper(
+    run: _Run,
+    st: MergeStep,
+    fixed: GainView,
+    free: dict[int, float],
+    gk: float | None,
+    new: list[int],
+) -> PaperCondition:
+    """Lemma 4 at the step (up to :data:`settings.PAPER_LIMIT` agents), with the paper's quoted number."""
+    f = run.formation
+    if len(run.placed) <= settings.PAPER_LIMIT:
+        paper = paper_condition(
+            f, run.target, st, run.placed, fixed, free, run.unit, run.lo, run.hi, gk
+        )
+    else:
+        paper = PaperCondition(
+            False, f"not evaluated: more than {settings.PAPER_LIMIT} agents", None
+        )
+    keys = [f.edge_key(f.edges[k]) for k in new]
+    q = next((run.quoted[key] for key in keys if key in run.quoted), None)
+    if q is not None:
+        paper = replace(paper, quoted=float(q))
+    return paper
+
+
+def _final(
+    run: _Run, merge: MergeResult, maximize: bool, per_edge: bool
+) -> tuple[Stability | None, float | None, dict[str, object] | None]:
+    """The final formation's verdict ``(stability, spec rate, maximize info)``; with
+    ``maximize`` the free gains are first chosen for the largest decay rate and every step
+    re-certified with them."""
+    f, target, unit = run.formation, run.target, run.unit
+    if not (f.m and all(g is not None for g in run.gains)):
+        return None, None, None
+    spec_rate = maxinfo = None
+    if maximize:
+        start = run.spec_gains if all(g is not None for g in run.spec_gains) else run.gains
+        spec_rate = -final_abscissa(f, target, unit, np.array(start, float))
+        maxinfo, run.gains = maximize_rate(
+            f, target, unit, merge, run.gains, run.lo, run.hi, per_edge
+        )
+        maxinfo["note"] = (
+            "the per-step stabilizing intervals were computed with the gains chosen before "
+            "maximizing; every step was re-certified with the maximizing gains"
+        )
+        _recertify(run, merge)
+    final = stability(f, target, np.array(run.gains, dtype=float))
+    if maxinfo is not None and final.rate is not None:
+        # The reported optimum is the final formation's own rate at the returned gains
+        # (what a user recomputes), not the search's objective value: at an optimum the
+        # rightmost eigenvalues coalesce, where two computations of the abscissa differ by
+        # (eps ||A||)^(1/p) for a p-fold cluster -- well above the last bits.
+        maxinfo["objective"] = maxinfo["rate"]
+        maxinfo["rate"] = float(final.rate)
+    if not final.certified:
+        run.findings.append(findings.final_not_certified(final.reasons))
+    return final, spec_rate, maxinfo
+
+
+def _recertify(run: _Run, merge: MergeResult) -> None:
+    """Every step again at the rate-maximizing gains: the merge order must stay stable."""
+    gains = run.gains
+    recheck = certify_steps(run.formation, run.target, merge, [float(g) for g in gains])  # type: ignore[arg-type]
+    run.steps = [
+        replace(
+            s,
+            gain=None if not s.edges else float(gains[s.edges[0]]),  # type: ignore[arg-type]
+            gain_source="maximize" if s.free_edges and s.gain_source != "spec" else s.gain_source,
+            spectral_abscissa=r.spectral_abscissa,
+            certified=r.certified,
+        )
+        for s, r in zip(run.steps, recheck)
+    ]
+    run.findings.extend(
+        findings.unstable_with_maximizing(run.formation, s) for s in run.steps if not s.certified
+    )
+
+
+def _final_margins(
+    run: _Run, merge: MergeResult, final: Stability | None, per_edge: bool
+) -> list[Margin]:
+    """Gain margins of a stable final formation (findings: none, skipped, critical later)."""
+    if final is None:
+        return []
+    if not final.stable:
+        run.findings.append(findings.no_margins())
+        return []
+    skipped: list[int] = []
+    marg = gain_margins(
+        run.formation,
+        run.target,
+        run.unit,
+        merge,
+        np.array(run.gains, float),
+        run.lo,
+        run.hi,
+        run.step_intervals,
+        per_edge or run.formation.m <= settings.MARGIN_EDGE_LIMIT,
+        run.tracker if run.use_structure else None,
+        skipped,
+    )
+    if skipped:
+        run.findings.append(findings.margins_skipped(len(skipped)))
+    run.findings.extend(
+        findings.critical_later(run.formation, mg, run.lo, run.hi)
+        for mg in marg
+        if mg.critical_later
+    )
+    return marg
+
+
+@one_blas_thread
+def certify_steps(
+    formation: Formation, target: np.ndarray, merge: MergeResult, gains: Sequence[float]
+) -> tuple[StepStability, ...]:
+    """Certify every intermediate formation of ``merge`` at fixed ``gains``.
+
+    Uses the SCC block structure, kept incrementally (:class:`ComponentTracker`): each
+    step re-analyses only the blocks whose rows changed, each with a certificate
+    re-checked independently (:func:`hetform.dynamics.lyapunov_certificate`, or
+    :func:`hetform.dynamics.eigenvector_certificate` above :data:`settings.FAST_BLOCK`
+    coordinates).  A step is certified when every block is, and the sub-formation
+    has a single sink component.
+    """
+    unit = edge_blocks(formation, target, np.ones(formation.m))
+    cache = BlockCache()
+    placed: list[int] = []
+    out = []
+    struct = ComponentTracker(formation)
+    for si, st in enumerate(merge.steps):
+        placed = placed + list(st.agents)
+        dirty = struct.place(st.agents)
+        fixed = GainView(gains, struct.active)
+        sysm = StepSystem(
+            formation, target, placed, fixed, {}, unit, cache, dirty, True, structure=struct
+        )
+        out.append(StepStability(si, st.agents, st.case, sysm.alpha_const, sysm.certified))
+    return tuple(out)

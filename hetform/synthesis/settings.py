@@ -1,0 +1,79 @@
+"""Tolerances, limits and switches of gain synthesis: every constant of :mod:`hetform.synthesis`, defined once.
+
+Modules read them as ``settings.NAME`` when they run, so a test or a user may change one
+(``monkeypatch.setattr(settings, "FAST_BLOCK", 20)``) and every path sees the same value.
+"""
+
+from __future__ import annotations
+
+import os
+
+from hetform.dynamics import STABILITY_RTOL as DYN_STABILITY_RTOL
+
+#: Default gain search range ``[lo, hi]`` (spec ``design.gain_range`` or ``--gain-range`` override).
+SEARCH_RANGE = (1e-3, 1e3)
+#: Log-spaced grid points over the search range that bracket the roots.
+GRID_POINTS = 31
+#: Grid used when every changing block has exact crossing candidates (one per decade).
+COARSE_GRID = 7
+#: Relative precision to which every interval end is refined (``brentq`` ``rtol``).
+ROOT_RTOL = 1e-12
+#: Blocks up to this many coordinates also get the exact algebraic crossing points.
+KRON_LIMIT = 24
+#: Stability threshold: ``alpha(k) < -stability_threshold(A(k))`` counts as stable, the
+#: same relative tolerance as :mod:`hetform.dynamics` uses.
+STABILITY_RTOL = DYN_STABILITY_RTOL
+#: The default gain rule keeps a chosen gain at least this factor inside a finite
+#: end of its stabilizing interval (``k >= SAFETY * low`` and ``k <= high / SAFETY``).
+SAFETY = 1.5
+#: Degenerate new-agent block: ``|sin|`` of the angle between the joining agent's two
+#: constraint directions below this.
+DEGENERATE_SIN = 1e-6
+#: Lemma 4 is evaluated (dense, on the whole merged formation) up to this many agents.
+PAPER_LIMIT = 40
+#: Grid of the Lemma 4 level set (its margin is not a spectral abscissa, so there are no
+#: algebraic crossing points to add: a finer grid instead).
+PAPER_GRID = 121
+#: Margins are computed per edge up to this many edges, per step group above.
+MARGIN_EDGE_LIMIT = 400
+#: Margins are computed only for gains whose edges' tails lie in strongly connected
+#: components of at most this many coordinates (each costs dense O(b^3) work on its
+#: component); the others are listed in a ``gains-margins-skipped`` finding.
+MARGIN_BLOCK_LIMIT = 400
+#: Blocks of more than this many coordinates take the one-eigendecomposition path: a
+#: heterogeneous sink is reduced by anchor-relative coordinates (O(b^2), not the O(b^3)
+#: orthonormal complement), a step's stabilizing set comes from the crossings of one
+#: eigendecomposition (:func:`crossing_level_set`), and that eigendecomposition gives the
+#: chosen gain's certificate (:func:`hetform.dynamics.eigenvector_certificate`).
+FAST_BLOCK = 100
+#: :func:`crossing_level_set` accepts a crossing whose eigenpair residual
+#: ``|A(k) x - s x| / (N |A(k)|_max |x|)`` is at most this.
+CROSSING_RESIDUAL_RTOL = 1e-9
+#: :func:`crossing_level_set` treats a crossing with ``|Re ds/dk| <= TANGENT_RTOL |ds/dk|`` as a
+#: tangency and gives way to the level set.
+TANGENT_RTOL = 1e-6
+#: The fast path accepts eigenvectors with (estimated) condition number up to this: the
+#: spectrum itself is as reliable as ``eigvals``'; crossings that the inexact ``G`` then
+#: misplaces fail their residual and are refined on the exact spectral abscissa.
+FAST_COND_LIMIT = 1e13
+#: Above that limit, the crossings from a complex Schur form (:class:`SchurPencil`)
+#: instead of the full level-set grid (False: the grid, as before; for cross-checks).
+SCHUR_PENCIL = True
+#: A gain-independent block of more than :data:`FAST_BLOCK` coordinates certified without an
+#: eigendecomposition takes its spectral abscissa and its Lyapunov certificate from one real
+#: Schur form (False: eigenvalues, then the Lyapunov solver's own form; for cross-checks).
+SCHUR_CERTIFICATE = True
+#: Rows per leaf of the recursive shifted back substitution (:func:`shifted_back_substitution`).
+SHIFTED_SOLVE_LEAF = 32
+#: Threads for the Schur path's independent dense eigenvalue re-checks (the machine's
+#: cores, at most 4; 1 = serial), on blocks of at least ``RECHECK_THREADS_MIN`` coordinates.
+RECHECK_THREADS = max(1, min(4, os.cpu_count() or 1))
+RECHECK_THREADS_MIN = 200
+#: :meth:`~hetform.synthesis.system.StepSystem.stable_below` tests the gains down to ``lo * BELOW_RANGE`` (``lo`` the bottom of
+#: the search range) on the fast path.
+BELOW_RANGE = 1e-3
+#: Half-width (relative) of the bracket in which such a crossing is refined.
+POLISH_BRACKET = 1e-2
+#: The rank-1 margin test reuses a block's eigendecomposition for another edge of the
+#: same block when the two assembled final matrices agree to this relative precision.
+RANK1_REUSE_RTOL = 1e-12

@@ -1,0 +1,434 @@
+"""Infinitesimal rigidity at a shape (hetform.geometry.rigidity), cross-checked with the pebble game."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hetform.core.errors import HetformError
+from hetform.core.model import make_formation
+from hetform.geometry.pebble import generic_rigidity
+from hetform.geometry.rigidity import (
+    ConstructionOrderError,
+    ShapeError,
+    construction_rank,
+    infinitesimal_rigidity,
+    local_degeneracies,
+    rigidity_matrix,
+    trivial_motions,
+)
+
+SENSE = {"d": "distance", "b": "bearing"}
+
+
+def formation(kinds: str, positions, edges: str):
+    """Agents A, B, C, ... with sensing letters ``kinds`` (d/b) at ``positions``."""
+    agents = [
+        (chr(65 + k), SENSE[c], tuple(p))
+        for k, (c, p) in enumerate(zip(kinds, positions, strict=True))
+    ]
+    return make_formation(agents, [tuple(e.split("->")) for e in edges.split()])
+
+
+def numeric_rank(M, tol=1e-9):
+    s = np.linalg.svd(M, compute_uv=False)
+    return int(np.sum(s > tol * s[0])) if s.size and s[0] > 0 else 0
+
+
+# ----------------------------------------------------------------- catalogue
+SQUARE = [(0, 0), (1, 0), (1, 1), (0, 1)]
+GENERIC4 = [(0, 0), (2.1, 0.3), (0.7, 1.9), (2.6, 2.2)]
+CATALOGUE = {
+    # name: (kinds, positions, edges, rank, required, rigid)
+    "pair-distance-bearing": ("db", [(0, 0), (1, 2)], "A->B B->A", 2, 2, True),
+    "pair-two-distance": ("dd", [(0, 0), (1, 2)], "A->B B->A", 1, 1, True),
+    "triangle-distance": ("ddd", [(0, 0), (2, 0), (0.5, 1.5)], "A->B B->C C->A", 3, 3, True),
+    "triangle-bearing": ("bbb", [(0, 0), (2, 0), (0.5, 1.5)], "A->B B->C A->C", 3, 3, True),
+    "square-distance": ("dddd", SQUARE, "A->B B->C C->D D->A", 4, 5, False),
+    "square-bearing": ("bbbb", SQUARE, "A->B B->C C->D D->A", 4, 5, False),
+    "k4-distance": ("dddd", GENERIC4, "A->B A->C A->D B->C B->D C->D", 5, 5, True),
+    "four-heterogeneous": ("dbdb", GENERIC4, "A->B B->A C->A C->B D->A D->C", 6, 6, True),
+    "three-hetero-flexible": ("dbb", [(0, 0), (1, 0), (0, 1)], "A->B B->A C->A", 3, 4, False),
+    # generically rigid but C's two constraints are perpendicular (d) / collinear (d, d)
+    "perpendicular-d-b": ("dbd", [(0, 0), (2, 0), (1, 1)], "A->B B->A C->A B->C", 3, 4, False),
+    "collinear-d-d": ("dbd", [(0, 0), (2, 0), (1, 0)], "A->B B->A C->A C->B", 3, 4, False),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CATALOGUE))
+def test_infinitesimal_rigidity_catalogue(name):
+    kinds, pos, edges, rank, req, rigid = CATALOGUE[name]
+    f = formation(kinds, pos, edges)
+    r = infinitesimal_rigidity(f)
+    assert (r.rank, r.required_rank, r.rigid) == (rank, req, rigid)
+    assert len(r.motions) == req - rank == r.dof
+    assert r.kernel_residual < 1e-12
+    # certificate: the numbers behind the rank are consistent with the tolerance
+    assert r.singular_values == tuple(sorted(r.singular_values, reverse=True))
+    assert r.smallest_nonzero > r.rank_tol * r.sigma_max >= r.largest_zero
+    # and with the construction method where the formation has 2 edges per new agent
+    if f.m == req:
+        order = list(range(f.n))
+        try:
+            assert infinitesimal_rigidity(f, method="construction", order=order).rank == rank
+        except ConstructionOrderError:
+            pass
+
+
+def test_rigidity_matrix_rows():
+    f = formation("db", [(0, 0), (3, 4)], "A->B B->A")
+    R = rigidity_matrix(f)
+    assert np.allclose(R[0], [-0.6, -0.8, 0.6, 0.8])  # distance: g = z/|z|
+    # bearing B->A: g = (-0.6, -0.8), turned +90 degrees: (0.8, -0.6); -v at B, +v at A
+    assert np.allclose(R[1], [0.8, -0.6, -0.8, 0.6])
+    assert np.allclose(np.linalg.norm(R, axis=1), np.sqrt(2))
+
+
+def test_rank_is_scale_and_translation_invariant():
+    f = formation("dbdb", GENERIC4, "A->B B->A C->A C->B D->A D->C")
+    base = infinitesimal_rigidity(f)
+    p = np.array(GENERIC4) * 1e4 + np.array([5e3, -7e3])
+    moved = infinitesimal_rigidity(f, p)
+    assert moved.rank == base.rank
+    assert np.allclose(moved.singular_values, base.singular_values)
+
+
+# ----------------------------------------------------------------- the key cross-check
+def random_case(rng, n, m):
+    kinds = "".join(rng.choice(["d", "b"], size=n))
+    pos = rng.random((n, 2))
+    edges = []
+    for _ in range(m):
+        i, j = rng.choice(n, size=2, replace=False)
+        edges.append(f"{chr(65 + i)}->{chr(65 + j)}")
+    return formation(kinds, pos, " ".join(edges)), pos
+
+
+def test_pebble_rank_equals_numerical_rank_on_random_formations():
+    rng = np.random.default_rng(20240601)
+    classes = set()
+    for _ in range(300):
+        n = int(rng.integers(3, 13))
+        f, pos = random_case(rng, n, int(rng.integers(1, 3 * n)))
+        gen = generic_rigidity(f)
+        assert gen.rank == numeric_rank(rigidity_matrix(f, pos)), f.edges
+        inf = infinitesimal_rigidity(f, pos)
+        assert (inf.rank, inf.rigid) == (gen.rank, gen.rigid)
+        classes.add((f.formation_class, gen.rigid))
+    # the sample covers rigid and flexible, heterogeneous and pure
+    assert {("heterogeneous", True), ("heterogeneous", False)} <= classes
+    assert any(c != "heterogeneous" for c, _ in classes)
+
+
+def test_pebble_rank_equals_numerical_rank_on_pure_formations():
+    rng = np.random.default_rng(5)
+    for kind in "db":
+        for _ in range(60):
+            n = int(rng.integers(3, 10))
+            f, pos = random_case(rng, n, int(rng.integers(1, 3 * n)))
+            f = formation(kind * n, pos, " ".join(f.edge_key(e) for e in f.edges))
+            assert generic_rigidity(f).rank == numeric_rank(rigidity_matrix(f, pos))
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    n=st.integers(2, 9),
+    seed=st.integers(0, 2**32 - 1),
+    edges=st.lists(st.tuples(st.integers(0, 8), st.integers(1, 8)), max_size=24),
+)
+def test_pebble_rank_equals_numerical_rank_hypothesis(n, seed, edges):
+    rng = np.random.default_rng(seed)
+    kinds = "".join(rng.choice(["d", "b"], size=n))
+    pos = rng.random((n, 2))
+    es = [(i % n, (i + j) % n) for i, j in edges if j % n]
+    f = formation(kinds, pos, " ".join(f"{chr(65 + i)}->{chr(65 + j)}" for i, j in es))
+    assert generic_rigidity(f).rank == numeric_rank(rigidity_matrix(f, pos))
+
+
+# ----------------------------------------------------------------- the paper's Jacobian
+def F_DB(f, p):
+    """The paper's distance-bearing function with (d + 1) m entries: lengths, then bearings.
+
+    Edge k uses entry k (|z_k|) if it is a distance edge and entries m + 2k, m + 2k + 1 (g_k)
+    if it is a bearing edge; the unused entries are 0.
+    """
+    P = p.reshape(-1, 2)
+    m = f.m
+    out = np.zeros(3 * m)
+    for k, e in enumerate(f.edges):
+        z = P[e.head] - P[e.tail]
+        if e.kind == "distance":
+            out[k] = np.linalg.norm(z)
+        else:
+            out[m + 2 * k : m + 2 * k + 2] = z / np.linalg.norm(z)
+    return out
+
+
+def fd_jacobian(fun, x, h=1e-6):
+    cols = [(fun(x + h * e) - fun(x - h * e)) / (2 * h) for e in np.eye(x.size)]
+    return np.array(cols).T
+
+
+def test_paper_jacobian_has_the_same_rank_and_kernel():
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        n = int(rng.integers(3, 8))
+        f, pos = random_case(rng, n, int(rng.integers(1, 3 * n)))
+        J = fd_jacobian(lambda x, f=f: F_DB(f, x), pos.ravel())
+        assert J.shape == (3 * f.m, 2 * n)  # (d + 1) m rows
+        R = rigidity_matrix(f, pos)
+        assert numeric_rank(J, 1e-6) == numeric_rank(R)
+        # same kernel: R's null vectors are (to finite-difference accuracy) J's
+        _, s, Vt = np.linalg.svd(R)
+        K = Vt[numeric_rank(R) :].T
+        assert np.abs(J @ K).max() < 1e-6
+
+
+def test_literal_F_DB_with_both_entries_per_edge_would_make_a_tree_rigid():
+    # documents why rigidity_matrix uses one kind of row per edge
+    f = formation("ddd", [(0, 0), (2, 0), (0.5, 1.5)], "A->B B->C")
+
+    def both(x):
+        P = x.reshape(-1, 2)
+        zs = [P[e.head] - P[e.tail] for e in f.edges]
+        return np.concatenate(
+            [[np.linalg.norm(z) for z in zs], *[z / np.linalg.norm(z) for z in zs]]
+        )
+
+    x = np.array([(0, 0), (2, 0), (0.5, 1.5)], float).ravel()
+    assert numeric_rank(fd_jacobian(both, x), 1e-6) == 4  # 2n - 2: "rigid" with 2 edges
+    assert infinitesimal_rigidity(f).rank == 2
+
+
+# ----------------------------------------------------------------- trivial motions
+@pytest.mark.parametrize("kinds,expected", [("dddd", 3), ("bbbb", 3), ("dbdb", 2), ("dddb", 2)])
+def test_trivial_motions_are_in_the_kernel(kinds, expected):
+    f = formation(kinds, GENERIC4, "A->B B->C C->D D->A A->C")
+    T = trivial_motions(f)
+    assert T.shape == (8, expected)
+    assert np.allclose(T.T @ T, np.eye(expected))
+    assert np.abs(rigidity_matrix(f) @ T).max() < 1e-12
+
+
+def test_rotation_is_not_trivial_for_a_heterogeneous_formation():
+    f = formation("db", [(0, 0), (1, 2)], "A->B B->A")
+    p = np.array([(0, 0), (1, 2)], float)
+    rot = (p @ np.array([[0, -1], [1, 0]]).T).ravel()
+    scale = p.ravel()
+    R = rigidity_matrix(f)
+    assert np.abs(R @ rot).max() > 0.1 and np.abs(R @ scale).max() > 0.1
+
+
+# ----------------------------------------------------------------- motions
+def test_flexible_motion_is_described():
+    f = formation("dbb", [(0, 0), (1, 0), (0, 1)], "A->B B->A C->A")
+    r = infinitesimal_rigidity(f)
+    (mo,) = r.motions
+    assert mo.description == "C can move along (0.00, 1.00) relative to A, B"
+    assert mo.moving == (2,) and mo.fixed == (0, 1)
+    R = rigidity_matrix(f)
+    assert np.abs(R @ np.ravel(mo.velocities)).max() < 1e-12
+    assert np.abs(R @ np.array(mo.vector)).max() < 1e-12
+    assert np.abs(trivial_motions(f).T @ np.array(mo.vector)).max() < 1e-12
+
+
+@pytest.mark.parametrize(
+    "kinds,text",
+    [
+        ("dddd", "C (1.00, 0.00), D (1.00, 0.00) can move together relative to A, B"),
+        ("bbbb", "C (0.00, 1.00), D (0.00, 1.00) can move together relative to A, B"),
+    ],
+)
+def test_square_flex_is_described_modulo_rotation_or_scaling(kinds, text):
+    # Fixing A, B or fixing A, D (or any two adjacent agents) keeps two agents still:
+    # an exact tie, broken by the stated rule (the still agents earliest in spec order:
+    # A, B), never by rounding.  With A, B still, the distance square shears (C, D move
+    # along AB, (1, 0)); the bearing square stretches (C, D move along BC, (0, 1)).
+    f = formation(kinds, SQUARE, "A->B B->C C->D D->A")
+    (mo,) = infinitesimal_rigidity(f).motions
+    assert mo.description == text
+
+
+def test_motions_span_the_nontrivial_kernel():
+    # a path of 5 distance agents: 4 edges, 2*5-3 = 7 required -> 3 non-trivial motions
+    f = formation("ddddd", [(0, 0), (1, 0.2), (2, -0.1), (3, 0.4), (4, 0)], "A->B B->C C->D D->E")
+    r = infinitesimal_rigidity(f)
+    assert len(r.motions) == 3
+    V = np.array([m.vector for m in r.motions]).T
+    assert np.allclose(V.T @ V, np.eye(3))
+    assert np.abs(rigidity_matrix(f) @ V).max() < 1e-12
+
+
+# ----------------------------------------------------------------- degenerate shapes
+def test_perpendicular_distance_and_bearing_edges_are_diagnosed():
+    f = formation("dbd", [(0, 0), (2, 0), (1, 1)], "A->B B->A C->A B->C")
+    assert generic_rigidity(f).rigid
+    r = infinitesimal_rigidity(f)
+    assert not r.rigid and r.generic_rank == 4 and r.rank == 3
+    (d,) = r.degenerate_agents
+    assert d.agent == 2 and d.scope == "incident" and d.edges == (2, 3)
+    assert d.message == (
+        "C: distance edge C->A and bearing edge B->C are perpendicular at the target shape, "
+        "so their rows are parallel: C can move along (0.71, -0.71) without changing any "
+        "constraint"
+    )
+    assert r.shape_dependent_edges == (3,)
+    assert r.motions[0].description == "C can move along (0.71, -0.71) relative to A, B"
+    # a generic perturbation of C restores rigidity
+    assert infinitesimal_rigidity(f, [(0, 0), (2, 0), (1.1, 1)]).rigid
+
+
+def test_two_distance_edges_along_one_line_are_diagnosed():
+    f = formation("dbd", [(0, 0), (2, 0), (1, 0)], "A->B B->A C->A C->B")
+    r = infinitesimal_rigidity(f)
+    assert generic_rigidity(f).rigid and not r.rigid
+    (d,) = r.degenerate_agents
+    assert d.message == (
+        "C: distance edges C->A and C->B lie along one line at the target shape, so their "
+        "rows are parallel: C can move along (0.00, 1.00) without changing any constraint"
+    )
+    assert r.motions[0].description == "C can move along (0.00, 1.00) relative to A, B"
+
+
+def test_own_degeneracy_is_local_only():
+    # C's own two distance edges are collinear, but D's three bearing edges pin C
+    f = formation("dbdb", [(0, 0), (2, 0), (1, 0), (2, 1)], "A->B B->A C->A C->B D->C D->A D->B")
+    r = infinitesimal_rigidity(f)
+    assert r.rigid
+    (d,) = r.degenerate_agents
+    assert d.scope == "own" and d.agent == 2
+    assert d.message.endswith(
+        "C cannot fix its position along (0.00, 1.00) from its own measurements"
+    )
+
+
+def test_no_degeneracy_at_a_generic_shape():
+    f = formation("dbdb", GENERIC4, "A->B B->A C->A C->B D->A D->C")
+    assert local_degeneracies(f) == ()
+    assert infinitesimal_rigidity(f).shape_dependent_edges == ()
+
+
+def test_two_agent_pure_pair_is_not_reported_as_degenerate():
+    # both rows of A are parallel, but moving A alone is a rotation about B: trivial
+    f = formation("dd", [(0, 0), (1, 0)], "A->B B->A")
+    assert local_degeneracies(f) == ()
+
+
+# ----------------------------------------------------------------- construction order
+def henneberg(rng, n, p_degenerate=0.0):
+    """Random 0-extension formation: every new agent shares 2 edges with earlier ones.
+
+    With probability ``p_degenerate`` the new agent is placed where its two rows are parallel.
+    """
+    kinds = ["d", "b"] + [str(k) for k in rng.choice(["d", "b"], size=n - 2)]
+    pos = [np.array([0.0, 0.0]), np.array([1.0, 0.3])]
+    edges = [(0, 1), (1, 0)]
+    for k in range(2, n):
+        a, b = (int(x) for x in rng.choice(k, size=2, replace=False))
+        e1 = (k, a) if rng.random() < 0.5 else (a, k)
+        e2 = (k, b) if rng.random() < 0.5 else (b, k)
+        if rng.random() < p_degenerate:
+            if kinds[e1[0]] == kinds[e2[0]]:  # same kind: k on the line ab
+                p = pos[a] + rng.uniform(-1, 2) * (pos[b] - pos[a])
+            else:  # distance + bearing: k on the circle with diameter ab
+                t = rng.uniform(0, 2 * np.pi)
+                p = (pos[a] + pos[b]) / 2 + np.linalg.norm(pos[b] - pos[a]) / 2 * np.array(
+                    [np.cos(t), np.sin(t)]
+                )
+        else:
+            p = rng.random(2) * 3
+        pos.append(p)
+        edges += [e1, e2]
+    agents = [(f"R{i}", SENSE[kinds[i]], tuple(pos[i])) for i in range(n)]
+    return make_formation(agents, [(f"R{i}", f"R{j}") for i, j in edges]), np.array(pos)
+
+
+def test_construction_rank_agrees_with_svd():
+    rng = np.random.default_rng(42)
+    singular_seen = multi_singular = 0
+    for _ in range(150):
+        n = int(rng.integers(3, 11))
+        f, pos = henneberg(rng, n, p_degenerate=0.3)
+        cr = construction_rank(f, pos, range(n))
+        svd = infinitesimal_rigidity(f, pos)
+        assert cr.rank == svd.rank == numeric_rank(rigidity_matrix(f, pos))
+        assert cr.rigid == svd.rigid == (not cr.singular_steps)
+        assert cr.kernel.shape[1] == 2 * n - cr.rank
+        assert np.abs(rigidity_matrix(f, pos) @ cr.kernel).max() < 1e-9
+        singular_seen += bool(cr.singular_steps)
+        multi_singular += len(cr.singular_steps) > 1
+    assert singular_seen > 20 and multi_singular > 5
+
+
+def test_construction_method_reports_motion_and_step():
+    f = formation("dbd", [(0, 0), (2, 0), (1, 1)], "A->B B->A C->A B->C")
+    r = infinitesimal_rigidity(f, method="construction", order=[0, 1, 2])
+    assert r.method == "construction" and r.rank == 3 and not r.rigid
+    assert r.singular_values == () and r.sigma_max is None
+    assert r.motions[0].description == "C can move along (0.71, -0.71) relative to A, B"
+
+
+def test_construction_diagnoses_a_block_the_local_check_misses():
+    # as above, plus D with bearing edges to C and A: C has 3 edges, so no local degeneracy,
+    # but its two edges to the earlier A, B are still perpendicular and D just follows C
+    f = formation("dbdb", [(0, 0), (2, 0), (1, 1), (3, 2)], "A->B B->A C->A B->C D->C D->A")
+    assert local_degeneracies(f) == ()
+    assert generic_rigidity(f).rigid
+    svd = infinitesimal_rigidity(f)
+    r = infinitesimal_rigidity(f, method="construction", order=[0, 1, 2, 3])
+    assert svd.rank == r.rank == 5
+    (d,) = r.degenerate_agents
+    assert d.scope == "construction" and d.agent == 2
+    assert d.message == (
+        "C: distance edge C->A and bearing edge B->C are perpendicular at the target shape, "
+        "so their rows are parallel: C is not fixed along (0.71, -0.71) by its edges to the "
+        "agents before it in the construction order"
+    )
+
+
+def test_construction_order_pure_formation():
+    f = formation("ddd", [(0, 0), (2, 0), (0.5, 1.5)], "A->B B->C C->A")
+    assert construction_rank(f, None, [1, 2, 0]).rank == 3
+
+
+def test_construction_order_is_validated():
+    f = formation("dbd", [(0, 0), (2, 0), (1, 1)], "A->B B->A C->A B->C")
+    with pytest.raises(ConstructionOrderError, match="every agent exactly once"):
+        construction_rank(f, None, [0, 1])
+    g = formation("dbd", [(0, 0), (2, 0), (1, 1)], "A->B C->A B->C")
+    with pytest.raises(ConstructionOrderError, match=r"agent B \(step 1 of the order\) shares 1"):
+        construction_rank(g, None, [0, 1, 2])
+
+
+def test_large_formation_without_order_is_refused():
+    f = formation("dbdb", GENERIC4, "A->B B->A C->A C->B D->A D->C")
+    with pytest.raises(ShapeError, match="above the dense limit of 3 agents"):
+        infinitesimal_rigidity(f, max_dense_agents=3)
+    r = infinitesimal_rigidity(f, max_dense_agents=3, order=[0, 1, 2, 3])
+    assert r.method == "construction" and r.rigid
+
+
+# ----------------------------------------------------------------- errors
+def test_zero_length_edge_is_a_shape_error():
+    f = formation("db", [(0, 0), (1, 0)], "A->B B->A")
+    with pytest.raises(ShapeError, match="edge A->B has zero length"):
+        rigidity_matrix(f, np.zeros((2, 2)))
+    assert issubclass(ShapeError, HetformError) and issubclass(ShapeError, ValueError)
+
+
+def test_positions_shape_is_checked():
+    f = formation("db", [(0, 0), (1, 0)], "A->B B->A")
+    with pytest.raises(ShapeError, match=r"shape \(2, 2\)"):
+        infinitesimal_rigidity(f, np.zeros((3, 2)))
+    with pytest.raises(ShapeError, match="NaN"):
+        infinitesimal_rigidity(f, [(0, 0), (np.nan, 1)])
+
+
+def test_result_to_dict_is_plain():
+    f = formation("dbb", [(0, 0), (1, 0), (0, 1)], "A->B B->A C->A")
+    d = infinitesimal_rigidity(f).to_dict()
+    assert d["rigid"] is False and d["rank"] == 3
+    assert d["motions"][0]["description"] == "C can move along (0.00, 1.00) relative to A, B"
+    assert all(type(x) is float for x in d["singular_values"])
