@@ -2,8 +2,8 @@
 
 :func:`check_formation` runs the pipeline spec -> shape -> structure on a
 loaded formation; :func:`check_path` adds loading.  Both return a
-:class:`FileReport`, whose :meth:`FileReport.to_dict` is the JSON document of
-one file (schema in docs/spec.md, "Output").
+:class:`FileReport`; :func:`hetform.render.json.document` of it is the JSON document
+of one file (schema in docs/spec.md, "Output").
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from hetform.dynamics import Stability, largest_component, stability
 from hetform.geometry.pebble import GenericRigidity, generic_rigidity
 from hetform.geometry.rigidity import (
     MAX_DENSE_AGENTS,
+    RANK_TOL,
     InfinitesimalRigidity,
     infinitesimal_rigidity,
     rigidity_matrix,
@@ -29,10 +30,8 @@ from hetform.geometry.rigidity import (
 from hetform.geometry.shape import LSQ_STARTS, ShapeResult, flexes_finitely, realize
 from hetform.geometry.structure import MergeResult, Persistence, merge_order, persistence
 from hetform.io.spec import load_spec, load_spec_text
-from hetform.synthesis import GainsResult, Interval, StepStability, certify_steps, synthesize
+from hetform.synthesis import GainsResult, StepStability, certify_steps, synthesize
 
-#: Relative singular-value tolerance of the rank test at the target shape.
-RANK_TOL = 1e-9
 #: A rigid shape whose smallest singular value is below this fraction of the
 #: largest is reported as close to degenerate (slow modes, large gains needed).
 NEAR_DEGENERATE_RTOL = 1e-2
@@ -131,10 +130,6 @@ class FileReport:
         if gen is None or shp is None:
             return False
         return not gen.rigid or bool(shp.continua) or bool(self.finite_flex)
-
-    def to_dict(self) -> dict[str, object]:
-        """The JSON-ready document of this file (plain Python scalars only)."""
-        return file_report_dict(self)
 
 
 @one_blas_thread
@@ -633,146 +628,6 @@ def _persistence_findings(
     return out
 
 
-# --------------------------------------------------------------------- JSON
-def _f(x: float | None) -> float | None:
-    if x is None:
-        return None
-    x = float(x)
-    return x if np.isfinite(x) else None
-
-
-def file_report_dict(rep: FileReport) -> dict[str, object]:
-    """See :meth:`FileReport.to_dict`."""
-    d: dict[str, object] = {
-        "path": rep.path,
-        "name": rep.name,
-        "status": rep.status,
-        "findings": [f.to_dict() for f in rep.findings],
-        "rigidity": None,
-        "persistence": None,
-        "realization": None,
-        "merge": None,
-    }
-    f = rep.formation
-    if f is None:
-        return d
-    ids = f.ids
-    gen, inf, per, shp, mer = rep.generic, rep.infinitesimal, rep.persistence, rep.shape, rep.merge
-    assert gen is not None and per is not None and shp is not None and mer is not None
-    d["rigidity"] = {
-        "class": f.formation_class,
-        "generically_rigid": bool(gen.rigid),
-        # not generically rigid -> infinitesimally rigid nowhere (the generic rank is the
-        # largest rank at any position); null only when the rank at the shape is unknown
-        "infinitesimally_rigid": False
-        if not gen.rigid
-        else (None if inf is None else bool(inf.rigid)),
-        "rank": int(inf.rank) if inf is not None else int(gen.rank),
-        "generic_rank": int(gen.rank),
-        "required_rank": int(gen.required_rank),
-        "edges": f.m,
-        "minimal": bool(gen.minimal),
-        "redundant_edges": [f.edge_key(f.edges[k]) for k in gen.redundant],
-        "rank_tol": None if inf is None else float(inf.rank_tol),
-        "smallest_singular_values": None
-        if inf is None
-        else [float(s) for s in inf.singular_values[-min(3, len(inf.singular_values)) :]]
-        if inf.method == "svd"
-        else [float(s) for s in inf.smallest_singular_values],
-        "rank_method": None if inf is None else inf.method,
-        "singular_value_method": None if inf is None else inf.singular_value_method,
-        "motions": [] if inf is None else [m.description for m in inf.motions],
-    }
-    d["persistence"] = {
-        "constraint_consistent": per.constraint_consistent,
-        "persistent": per.persistent,
-        "out_degree": {ids[i]: int(v) for i, v in enumerate(per.out_degree)},
-        "dof": {ids[i]: int(v) for i, v in enumerate(per.dof)},
-        "total_dof": int(per.total_dof),
-        "structure": per.structure,
-        "leaders": [ids[i] for i in per.leaders],
-        "reason": per.reason,
-    }
-    pos = shp.positions
-    d["realization"] = {
-        "count": int(shp.count),
-        "continuum": rep.continuum,
-        "capped": bool(shp.capped),
-        "selected": shp.selected,
-        "method": shp.method,
-        "positions": None
-        if pos is None
-        else {ids[i]: [float(pos[i, 0]), float(pos[i, 1])] for i in range(f.n)},
-        "residual": _f(shp.residual),
-        "sketch_deviation": _f(shp.sketch_deviation),
-        "ambiguous": bool(shp.ambiguous),
-    }
-    d["merge"] = {
-        "derived": bool(mer.derived),
-        "valid": bool(mer.valid),
-        "steps": [
-            {
-                "agents": [ids[i] for i in s.agents],
-                "case": s.case,
-                "edges": [f.edge_key(f.edges[k]) for k in s.edges],
-                "via": [ids[i] for i in s.via],
-                "group": s.group,
-                "rigid": bool(s.rigid),
-                "rank": int(s.rank),
-                "required_rank": int(s.required_rank),
-            }
-            for s in mer.steps
-        ],
-    }
-    if rep.stabilizability is not None:
-        sz = rep.stabilizability
-        d["stability"] = {
-            "evaluated": False,
-            "reason": sz.reason,
-            "stabilizable": sz.stabilizable,
-            "search_range": None if sz.search_range is None else list(sz.search_range),
-            "steps": [
-                {
-                    "agents": [ids[a] for a in agents],
-                    "case": case,
-                    "stabilizable": ok,
-                    "exact_min_gain": _f(kstar) if kstar is not None else None,
-                }
-                for agents, case, ok, kstar in sz.steps
-            ],
-        }
-    if rep.stability is not None:
-        st = rep.stability
-        d["stability"] = {
-            "evaluated": True,
-            "certified": bool(st.certified and all(s.certified for s in rep.step_stability)),
-            "final_certified": bool(st.certified),
-            "spectral_abscissa": _f(st.spectral_abscissa),
-            "rate": _f(st.rate),
-            "certificate": None
-            if st.certificate is None
-            else {
-                "min_eig_P": _f(st.certificate.min_eig_P),
-                "max_eig_lyapunov": _f(st.certificate.max_eig_lyap),
-                "margin": _f(st.certificate.margin),
-            },
-            "steps": [
-                {
-                    "agents": [ids[a] for a in s.agents],
-                    "case": s.case,
-                    "spectral_abscissa": _f(s.spectral_abscissa),
-                    "certified": bool(s.certified),
-                }
-                for s in rep.step_stability
-            ],
-            "realizations": [
-                {"index": k, "spectral_abscissa": _f(s.spectral_abscissa), "stable": bool(s.stable)}
-                for k, s in enumerate(rep.realization_stability)
-            ],
-        }
-    return d
-
-
 # ------------------------------------------------------------------- gains
 @dataclass(frozen=True)
 class GainsReport:
@@ -783,9 +638,6 @@ class GainsReport:
     findings: tuple[Finding, ...]
     check: FileReport
     result: GainsResult | None = None
-
-    def to_dict(self) -> dict[str, object]:
-        return gains_report_dict(self)
 
 
 @one_blas_thread
@@ -820,7 +672,7 @@ def gains_formation(
             )
         )
         return GainsReport(rep.path, STATUS_FAILED, sort_findings(findings), rep)
-    quoted = formation.design.get("quoted_min_gains") or {}
+    quoted = dict(formation.design_targets.quoted_min_gains)
     res = synthesize(
         formation,
         shape.positions,
@@ -846,76 +698,3 @@ def gains_path(path: str | os.PathLike[str], **options: object) -> GainsReport:
         )
         return GainsReport(str(path), STATUS_ERROR, rep.findings, rep)
     return gains_formation(loaded.formation, path=str(path), **options)  # type: ignore[arg-type]
-
-
-def _iv(iv: Interval | None) -> dict[str, float | None] | None:
-    return None if iv is None else {"low": _f(iv.low), "high": _f(iv.high)}
-
-
-def gains_report_dict(g: GainsReport) -> dict[str, object]:
-    """JSON-ready document of ``hetform gains`` for one file (schema: docs/spec.md)."""
-    d: dict[str, object] = {
-        "path": g.path,
-        "name": g.check.name,
-        "status": g.status,
-        "findings": [f.to_dict() for f in g.findings],
-    }
-    res, f = g.result, g.check.formation
-    if res is None or f is None:
-        d.update({"steps": [], "final": None, "gains": {}})
-        return d
-    key = f.edge_key
-    d["search_range"] = list(res.search_range)
-    d["min_rate"] = res.min_rate
-    d["steps"] = [
-        {
-            "index": s.index,
-            "agents": [f.ids[a] for a in s.agents],
-            "case": s.case,
-            "edges": [key(f.edges[k]) for k in s.edges],
-            "exact_min_gain": _f(s.exact_min_gain),
-            "min_gain_status": s.min_gain_status,
-            "stabilizing_intervals": [_iv(i) for i in s.stabilizing_intervals],
-            "paper_condition": s.paper.to_dict(),
-            "paper_bound": _f(s.paper.bound),
-            "paper_quoted": _f(s.paper.quoted),
-            "gain": _f(s.gain),
-            "gain_source": s.gain_source,
-            "spectral_abscissa": _f(s.spectral_abscissa),
-            "rate": _f(s.rate),
-            "certified": bool(s.certified),
-            "block_size": int(s.block_size),
-            "interval_method": s.method,
-            "min_rate_gain": _f(s.min_rate_gain),
-            "best_rate": _f(s.best_rate),
-            "notes": list(s.notes),
-        }
-        for s in res.steps
-    ]
-    fin = res.final
-    margins: dict[str, object] = {}
-    for mg in res.margins:
-        for k in mg.edges:
-            margins[key(f.edges[k])] = {
-                **(_iv(mg.final) or {}),
-                "at_step": _iv(mg.at_step),
-                "critical_later": bool(mg.critical_later),
-                "group": [key(f.edges[j]) for j in mg.edges],
-            }
-    d["final"] = (
-        None
-        if fin is None
-        else {
-            "spectral_abscissa": _f(fin.spectral_abscissa),
-            "rate": _f(fin.rate),
-            "certified": bool(fin.certified),
-            "certificate": None if fin.certificate is None else fin.certificate.to_dict(),
-            "slowest_modes": [m.to_dict() for m in fin.slowest_modes],
-            "gain_margins": margins,
-        }
-    )
-    d["gains"] = {key(e): _f(res.gains[k]) for k, e in enumerate(f.edges)}
-    d["maximize"] = res.maximize
-    d["spec_rate"] = _f(res.spec_rate)
-    d["tolerances"] = res.tolerances
-    return d

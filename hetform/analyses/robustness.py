@@ -41,7 +41,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from hetform.analyses.check import RANK_TOL
 from hetform.core.errors import HetformError
 from hetform.core.model import (
     BEARING,
@@ -56,7 +55,7 @@ from hetform.core.model import (
 from hetform.core.threads import one_blas_thread
 from hetform.dynamics import stability
 from hetform.geometry.pebble import generic_rigidity
-from hetform.geometry.rigidity import infinitesimal_rigidity
+from hetform.geometry.rigidity import RANK_TOL, infinitesimal_rigidity
 from hetform.geometry.shape import (
     CONSTRAINT_TOL,
     LSQ_STARTS,
@@ -174,33 +173,6 @@ class Assignment:
     realizations_capped: bool = False
     positions: np.ndarray | None = field(default=None, compare=False, repr=False)
 
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        """JSON-ready record (agent ids, plain scalars)."""
-        ids = formation.ids
-        return {
-            "switched": [ids[i] for i in self.switched],
-            "modes": {ids[i]: m for i, m in enumerate(self.modes)},
-            "class": self.formation_class,
-            "class_changed": self.class_changed,
-            "generic_rank": self.generic_rank,
-            "required_rank": self.required_rank,
-            "redundant": self.redundant,
-            "generically_rigid": self.generically_rigid,
-            "rank": self.rank,
-            "rigid": self.rigid,
-            "persistent": self.persistent,
-            "realizations": self.realizations,
-            "realizations_capped": self.realizations_capped,
-            "deviation": _f(self.deviation),
-            "target_source": self.target_source,
-            "stable": self.stable,
-            "certified": self.certified,
-            "rate": _f(self.rate),
-            "spectral_abscissa": _f(self.spectral_abscissa),
-            "safe": self.safe,
-            "reasons": list(self.reasons),
-        }
-
 
 @dataclass(frozen=True)
 class PairVerdict:
@@ -216,17 +188,6 @@ class PairVerdict:
     alone: tuple[bool, bool]
     together: Assignment
     category: str
-
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        ids = formation.ids
-        return {
-            "agents": [ids[self.i], ids[self.j]],
-            "edges": [formation.edge_key(formation.edges[k]) for k in self.edges],
-            "alone_safe": {ids[self.i]: self.alone[0], ids[self.j]: self.alone[1]},
-            "together_safe": self.together.safe,
-            "category": self.category,
-            "together": self.together.to_dict(formation),
-        }
 
 
 @dataclass(frozen=True)
@@ -248,19 +209,6 @@ class AssignmentSearch:
     stable: int
     records: tuple[Assignment, ...]
     skipped_stability: int = 0
-
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        return {
-            "total": self.total,
-            "evaluated": self.evaluated,
-            "exhaustive": self.exhaustive,
-            "strategy": self.strategy,
-            "seed": self.seed,
-            "samples": self.samples,
-            "stable": self.stable,
-            "skipped_stability": self.skipped_stability,
-            "records": [r.to_dict(formation) for r in self.records],
-        }
 
 
 @dataclass(frozen=True)
@@ -293,24 +241,6 @@ class MergeSwitch:
     def both(self) -> bool:
         return self.distance.certified and self.bearing.certified
 
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        def m(s: StepMode) -> dict[str, object]:
-            return {
-                "spec_mode": s.spec_mode,
-                "rigid": s.rigid,
-                "certified": s.certified,
-                "spectral_abscissa": _f(s.spectral_abscissa),
-            }
-
-        return {
-            "step": self.index,
-            "agent": formation.ids[self.agent],
-            "case": self.case,
-            "distance": m(self.distance),
-            "bearing": m(self.bearing),
-            "both": self.both,
-        }
-
 
 @dataclass(frozen=True)
 class RobustnessResult:
@@ -340,50 +270,6 @@ class RobustnessResult:
     def all_single_safe(self) -> bool:
         """Every agent may switch alone safely."""
         return all(s.safe for s in self.single)
-
-    def to_dict(self) -> dict[str, object]:
-        """JSON-ready document (schema: docs/spec.md, "robustness")."""
-        f = self.formation
-        ids = f.ids
-        single = []
-        for i, s in enumerate(self.single):
-            d = s.to_dict(f)
-            single.append(
-                {
-                    "agent": ids[i],
-                    "mode": s.modes[i],
-                    "rigid": s.rigid,
-                    "persistent": s.persistent,
-                    "certified": s.certified,
-                    "rate": _f(s.rate),
-                    "safe": s.safe,
-                    "partners": [ids[j] for j in self.partners(i)],
-                    **{k: v for k, v in d.items() if k not in ("switched", "modes")},
-                }
-            )
-        return {
-            "path": f.path,
-            "name": f.name,
-            "gains_source": self.gains_source,
-            "gains": {f.edge_key(e): float(self.gains[k]) for k, e in enumerate(f.edges)},
-            "target": {ids[i]: [float(x), float(y)] for i, (x, y) in enumerate(self.target)},
-            "safe_definition": SAFE_DEFINITION,
-            "identity": self.identity.to_dict(f),
-            "all_single_safe": self.all_single_safe,
-            "single": single,
-            "pairs": [p.to_dict(f) for p in self.pairs],
-            "assignments": self.assignments.to_dict(f),
-            "merge": [m.to_dict(f) for m in self.merge],
-            "notes": list(self.notes),
-            "tolerances": dict(self.tolerances),
-        }
-
-
-def _f(x: float | None) -> float | None:
-    if x is None:
-        return None
-    x = float(x)
-    return x if np.isfinite(x) else None
 
 
 # ----------------------------------------------------------------- switching

@@ -11,7 +11,7 @@ Notation (see docs/notation.md): edge ``i -> j`` is the constraint that agent
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -49,15 +49,6 @@ class Finding:
     message: str
     line: int | None = None
     column: int | None = None
-
-    def to_dict(self) -> dict[str, object]:
-        return {
-            "rule": self.rule,
-            "severity": self.severity,
-            "message": self.message,
-            "line": self.line,
-            "column": self.column,
-        }
 
 
 def finding_at(rule: str, severity: Severity, message: str, loc: Loc | None) -> Finding:
@@ -105,6 +96,20 @@ class Edge:
 
 
 @dataclass(frozen=True)
+class Design:
+    """The spec's ``design:`` section (docs/spec.md): what gain synthesis aims for.
+
+    ``min_rate``: required decay rate of every merged formation; ``gain_range``: the
+    search range ``(lo, hi)`` of the gains; ``quoted_min_gains``: edge key -> the minimal
+    gain the paper quotes, shown beside hetform's.  None / empty when the spec is silent.
+    """
+
+    min_rate: float | None = None
+    gain_range: tuple[float, float] | None = None
+    quoted_min_gains: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
 class Formation:
     """A validated formation spec.
 
@@ -125,7 +130,8 @@ class Formation:
     merge_loc : tuple of Loc or None
         Location of each merge item, for findings.
     design : dict
-        The spec's optional ``design:`` section (used by later stages).
+        The spec's optional ``design:`` section as loaded; read it through
+        :attr:`design_targets` (typed, the one reader).
     """
 
     name: str
@@ -137,6 +143,19 @@ class Formation:
     path: str = "<string>"
     merge_loc: tuple[Loc | None, ...] | None = field(default=None, compare=False)
     design: dict[str, object] = field(default_factory=dict, compare=False)
+
+    @property
+    def design_targets(self) -> Design:
+        """The ``design:`` section, typed (:class:`Design`)."""
+        d = self.design
+        rng = d.get("gain_range")
+        rate = d.get("min_rate")
+        quoted = d.get("quoted_min_gains") or {}
+        return Design(
+            min_rate=None if rate is None else float(rate),  # type: ignore[arg-type]
+            gain_range=None if rng is None else (float(rng[0]), float(rng[1])),  # type: ignore[index]
+            quoted_min_gains={str(k): float(v) for k, v in dict(quoted).items()},  # type: ignore[call-overload]
+        )
 
     # ------------------------------------------------------------------ sizes
     @property

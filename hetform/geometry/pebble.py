@@ -431,20 +431,6 @@ class GenericRigidity:
     independent: tuple[int, ...]
     redundant: tuple[int, ...]
 
-    def to_dict(self) -> dict[str, object]:
-        return {
-            "formation_class": self.formation_class,
-            "n": self.n,
-            "m": self.m,
-            "rank": self.rank,
-            "required_rank": self.required_rank,
-            "rigid": self.rigid,
-            "minimal": self.minimal,
-            "dof": self.dof,
-            "independent": list(self.independent),
-            "redundant": list(self.redundant),
-        }
-
 
 def generic_rigidity(formation: Formation) -> GenericRigidity:
     """Generic rigidity of ``formation`` by the heterogeneous count (no coordinates).

@@ -64,6 +64,7 @@ __all__ = [
     "sparse_rigidity_matrix",
     "sparse_singular_values",
     "trivial_basis",
+    "trivial_generators",
     "trivial_motions",
 ]
 
@@ -246,19 +247,30 @@ def trivial_motions(formation: Formation, positions: np.ndarray | None = None) -
 def trivial_basis(p: np.ndarray, formation_class: str) -> np.ndarray:
     """Orthonormal basis (``2n x t``) of a class's trivial motions at positions ``p`` (n x 2).
 
-    The one place the trivial motions are built (:func:`trivial_motions`,
-    :func:`hetform.dynamics.trivial_motions` and the synthesis' sink blocks use it).
+    The one place the trivial motions are built (:func:`trivial_motions`, the reduction of
+    :mod:`hetform.dynamics.reduction` and the synthesis' sink blocks use it).
+    """
+    if len(p) == 0:
+        return np.zeros((0, 0))
+    return _orthonormal_columns(trivial_generators(p, p.mean(axis=0), formation_class), 1e-12)
+
+
+def trivial_generators(p: np.ndarray, center: np.ndarray, formation_class: str) -> np.ndarray:
+    """The trivial motions' generators (``2n x t``, not orthonormal) at positions ``p``.
+
+    Translations in x and y; plus the rotation ``p_i -> J (p_i - center)`` for
+    distance-only formations; plus the scaling ``p_i -> p_i - center`` for bearing-only
+    ones.  :func:`trivial_basis` orthonormalizes them about the centroid; the block path of
+    :func:`hetform.dynamics.stability.block_stability` uses them about the sink's centre.
     """
     n = len(p)
-    if n == 0:
-        return np.zeros((0, 0))
     cols = [np.tile([1.0, 0.0], n), np.tile([0.0, 1.0], n)]
-    c = p - p.mean(axis=0)
+    c = p - center
     if formation_class == DISTANCE_ONLY:
-        cols.append((c @ _J.T).ravel())
+        cols.append(np.column_stack([-c[:, 1], c[:, 0]]).ravel())
     elif formation_class == BEARING_ONLY:
         cols.append(c.ravel())
-    return _orthonormal_columns(np.column_stack(cols), 1e-12)
+    return np.column_stack(cols)
 
 
 # --------------------------------------------------------------------------- results
@@ -289,14 +301,6 @@ class Motion:
     moving: tuple[int, ...]
     fixed: tuple[int, ...]
     description: str
-
-    def to_dict(self) -> dict[str, object]:
-        return {
-            "velocities": [list(v) for v in self.velocities],
-            "moving": list(self.moving),
-            "fixed": list(self.fixed),
-            "description": self.description,
-        }
 
 
 @dataclass(frozen=True)
@@ -329,15 +333,6 @@ class DegenerateAgent:
     scope: Literal["own", "incident", "construction"]
     direction: tuple[float, float]
     message: str
-
-    def to_dict(self) -> dict[str, object]:
-        return {
-            "agent": self.agent,
-            "edges": list(self.edges),
-            "scope": self.scope,
-            "direction": list(self.direction),
-            "message": self.message,
-        }
 
 
 @dataclass(frozen=True)
@@ -456,28 +451,6 @@ class InfinitesimalRigidity:
     def dof(self) -> int:
         """Number of non-trivial infinitesimal motions, ``required_rank - rank``."""
         return self.required_rank - self.rank
-
-    def to_dict(self) -> dict[str, object]:
-        return {
-            "formation_class": self.formation_class,
-            "rank": self.rank,
-            "required_rank": self.required_rank,
-            "generic_rank": self.generic_rank,
-            "rigid": self.rigid,
-            "method": self.method,
-            "rank_tol": self.rank_tol,
-            "singular_values": list(self.singular_values),
-            "sigma_max": self.sigma_max,
-            "smallest_nonzero": self.smallest_nonzero,
-            "largest_zero": self.largest_zero,
-            "gap": self.gap,
-            "motions": [mo.to_dict() for mo in self.motions],
-            "degenerate_agents": [d.to_dict() for d in self.degenerate_agents],
-            "shape_dependent_edges": list(self.shape_dependent_edges),
-            "kernel_residual": self.kernel_residual,
-            "smallest_singular_values": list(self.smallest_singular_values),
-            "singular_value_method": self.singular_value_method,
-        }
 
 
 # --------------------------------------------------------------------------- diagnosis

@@ -44,7 +44,8 @@ import scipy.optimize
 import scipy.sparse
 
 from hetform.core.model import BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
-from hetform.dynamics import jacobian, resolve_gains, stability_threshold, trivial_motions
+from hetform.dynamics import jacobian, resolve_gains, stability_threshold
+from hetform.geometry.rigidity import trivial_motions
 from hetform.geometry.shape import ShapeResult, constraint_errors, diameter, shape_and_target
 
 __all__ = [
@@ -230,14 +231,6 @@ class Violation:
     error: float
     detail: str
 
-    def to_dict(self) -> dict[str, object]:
-        return {
-            "edge": self.edge,
-            "kind": self.kind,
-            "error": float(self.error),
-            "detail": self.detail,
-        }
-
 
 @dataclass(frozen=True)
 class Classification:
@@ -311,27 +304,6 @@ class Equilibrium:
     def moving(self) -> bool:
         return self.classification.moving
 
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        c = self.classification
-        return {
-            "kind": c.kind,
-            "moving": bool(c.moving),
-            "velocity": [float(x) for x in self.velocity],
-            "speed": float(np.hypot(*self.velocity)),
-            "positions": {
-                formation.ids[i]: [float(x) for x in self.positions[i]] for i in range(formation.n)
-            },
-            "realization": c.realization,
-            "max_error": float(c.max_error),
-            "violated": [v.to_dict() for v in c.violated],
-            "notes": list(c.notes),
-            "stable": bool(self.stable),
-            "spectral_abscissa": float(self.spectral_abscissa),
-            "eigenvalues": [{"re": float(z.real), "im": float(z.imag)} for z in self.eigenvalues],
-            "residual": float(self.residual),
-            "hits": int(self.hits),
-        }
-
 
 @dataclass(frozen=True)
 class EquilibriaResult:
@@ -345,17 +317,6 @@ class EquilibriaResult:
     target: np.ndarray
     vscale: float
     tolerances: dict[str, float] = field(default_factory=dict)
-
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        return {
-            "equilibria": [e.to_dict(formation) for e in self.equilibria],
-            "starts": int(self.starts),
-            "seed": int(self.seed),
-            "converged": int(self.converged),
-            "rejected": int(self.rejected),
-            "vscale": float(self.vscale),
-            "tolerances": {k: float(v) for k, v in self.tolerances.items()},
-        }
 
 
 # ------------------------------------------------------------ canonical form

@@ -179,24 +179,6 @@ class RunResult:
                 return cause
         return "horizon"
 
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        c = self.classification
-        return {
-            "outcome": self.outcome,
-            "cause": self.cause,
-            "time": None if self.time is None else float(self.time),
-            "final_error": float(self.final_error),
-            "t_final": float(self.t_final),
-            "velocity": [float(x) for x in self.velocity],
-            "reason": self.reason,
-            "realization": None if c is None else c.realization,
-            "violated": [] if c is None else [v.edge for v in c.violated],
-            "stable": self.stable,
-            "final": {
-                formation.ids[i]: [float(x) for x in self.final[i]] for i in range(formation.n)
-            },
-        }
-
 
 @dataclass(frozen=True)
 class SimulationResult:
@@ -220,21 +202,6 @@ class SimulationResult:
         """Wall seconds per run."""
         return self.wall_time / max(len(self.runs), 1)
 
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        return {
-            "runs": [r.to_dict(formation) for r in self.runs],
-            "summary": {k: float(v) for k, v in self.summary.items()},
-            "sigma": self.sigma,
-            "seed": self.seed,
-            "t_end": float(self.t_end),
-            "tol": float(self.tol),
-            "method": self.method,
-            "vectorized": bool(self.vectorized),
-            "wall_time": float(self.wall_time),
-            "cost_per_run": float(self.cost_per_run),
-            "tolerances": {k: float(v) for k, v in self.tolerances.items()},
-        }
-
 
 @dataclass(frozen=True)
 class SweepResult:
@@ -247,22 +214,6 @@ class SweepResult:
     @property
     def fractions(self) -> dict[str, list[float]]:
         return {o: [r.summary[o] for r in self.results] for o in OUTCOMES}
-
-    def to_dict(self, formation: Formation) -> dict[str, object]:
-        return {
-            "sweep": [
-                {
-                    "sigma": float(s),
-                    "summary": {k: float(v) for k, v in r.summary.items()},
-                    "runs": len(r.runs),
-                    "cost_per_run": float(r.cost_per_run),
-                }
-                for s, r in zip(self.sigmas, self.results, strict=True)
-            ],
-            "largest_certain_sigma": self.largest_certain,
-            "seed": self.results[0].seed if self.results else None,
-            "t_end": float(self.results[0].t_end) if self.results else None,
-        }
 
 
 # ----------------------------------------------------------------- set-up

@@ -99,14 +99,6 @@ class PlotInfo:
     height_px: int
     artists: int
 
-    def to_dict(self) -> dict[str, object]:
-        return {
-            "path": self.path,
-            "width_px": self.width_px,
-            "height_px": self.height_px,
-            "artists": self.artists,
-        }
-
 
 # ------------------------------------------------------------------ plumbing
 def output_format(path: str | os.PathLike[str]) -> str:

@@ -5,7 +5,6 @@ Only this module and :mod:`hetform.cli` import rich.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 
 from rich.console import Console
@@ -19,15 +18,6 @@ from hetform.synthesis import format_intervals
 
 _STATUS_STYLE = {STATUS_CERTIFIED: "bold green", STATUS_FAILED: "bold red", "error": "bold red"}
 _SEV_STYLE = {"error": "red", "warning": "yellow", "info": "cyan"}
-
-
-def json_document(reports: Sequence[FileReport]) -> dict[str, object]:
-    """The versioned JSON document of ``hetform check`` (schema: docs/spec.md, Output)."""
-    return {"tool": "hetform", "version": __version__, "files": [r.to_dict() for r in reports]}
-
-
-def render_json(reports: Sequence[FileReport]) -> str:
-    return json.dumps(json_document(reports), indent=2, allow_nan=False) + "\n"
 
 
 def finding_line(path: str, f: Finding) -> str:
@@ -324,11 +314,6 @@ def _final_text(g: GainsReport, console: Console) -> None:
         console.print(t)
 
 
-def render_gains_json(reports: Sequence[GainsReport]) -> str:
-    doc = {"tool": "hetform", "version": __version__, "files": [g.to_dict() for g in reports]}
-    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
-
-
 def gains_markdown(g: GainsReport) -> str:
     """A stability report a person can read and attach to a design review."""
     res, f = g.result, g.check.formation
@@ -455,21 +440,6 @@ def gains_markdown(g: GainsReport) -> str:
 
 def _pct(x: float) -> str:
     return f"{100 * x:.0f}%"
-
-
-def simulate_json(result: object, formation: object) -> str:
-    """``{"runs": [...], "summary": {...}, ...}`` of a SimulationResult (schema: docs/spec.md)."""
-    return json.dumps(result.to_dict(formation), indent=2, allow_nan=False) + "\n"  # type: ignore[attr-defined]
-
-
-def sweep_json(result: object, formation: object) -> str:
-    """``{"sigmas": [...], "fractions": [...], ...}`` of a SweepResult (schema: docs/spec.md)."""
-    return json.dumps(result.to_dict(formation), indent=2, allow_nan=False) + "\n"  # type: ignore[attr-defined]
-
-
-def equilibria_json(result: object, formation: object) -> str:
-    """``{"equilibria": [...], "starts": N, "seed": S, ...}`` of an EquilibriaResult."""
-    return json.dumps(result.to_dict(formation), indent=2, allow_nan=False) + "\n"  # type: ignore[attr-defined]
 
 
 def render_simulate_text(path: str, sim: object, formation: object, console: Console) -> None:
@@ -673,12 +643,6 @@ def robustness_summary(res: RobustnessResult) -> str:
             else "gains synthesized as by `hetform gains`"
         )
     )
-
-
-def robustness_json(res: RobustnessResult) -> str:
-    """Versioned JSON document of ``hetform robustness`` (schema: docs/spec.md)."""
-    doc = {"tool": "hetform", "version": __version__, **res.to_dict()}
-    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
 
 
 def _robust_rows(res: RobustnessResult) -> tuple[list[list[str]], list[list[str]], list[list[str]]]:

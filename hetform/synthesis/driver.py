@@ -153,10 +153,10 @@ def synthesize(
     -------
     GainsResult
     """
-    design = formation.design
-    lo, hi = gain_range or tuple(design.get("gain_range") or settings.SEARCH_RANGE)  # type: ignore[misc,arg-type]
-    if min_rate is None and design.get("min_rate") is not None:
-        min_rate = float(design["min_rate"])  # type: ignore[arg-type]
+    design = formation.design_targets
+    lo, hi = gain_range or design.gain_range or settings.SEARCH_RANGE
+    if min_rate is None:
+        min_rate = design.min_rate
     run = _Run(formation, target, float(lo), float(hi), min_rate, dict(quoted or {}), use_structure)
     total = len(merge.steps) + 1
 

@@ -20,9 +20,6 @@ class Interval:
     def contains(self, k: float) -> bool:
         return (self.low is None or k > self.low) and (self.high is None or k < self.high)
 
-    def to_dict(self) -> dict[str, float | None]:
-        return {"low": self.low, "high": self.high}
-
 
 @dataclass(frozen=True)
 class PaperCondition:
@@ -46,18 +43,6 @@ class PaperCondition:
     lhs: float | None = None  # 2 lambda_min(A + A^T) at the chosen gain
     rhs: float | None = None  # |B + C^T|^2 lambda_max(D_s^-1) at the chosen gain
     quoted: float | None = None  # the number the paper itself prints, when known
-
-    def to_dict(self) -> dict[str, object]:
-        return {
-            "applicable": self.applicable,
-            "reason": self.reason,
-            "anchor": self.anchor,
-            "intervals": [i.to_dict() for i in self.intervals],
-            "bound": self.bound,
-            "lhs_at_gain": self.lhs,
-            "rhs_at_gain": self.rhs,
-            "quoted": self.quoted,
-        }
 
 
 @dataclass(frozen=True)

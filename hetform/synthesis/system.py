@@ -11,7 +11,6 @@ import math
 from collections.abc import Mapping
 from typing import NamedTuple
 
-import networkx as nx
 import numpy as np
 import scipy.linalg
 from scipy.optimize import minimize_scalar
@@ -21,6 +20,7 @@ from hetform.dynamics import (
     eigenvector_certificate,
     lyapunov_certificate,
 )
+from hetform.dynamics.components import digraph_components
 from hetform.geometry.rigidity import trivial_basis
 from hetform.synthesis import settings
 from hetform.synthesis.components import Block, BlockCache, ComponentTracker
@@ -89,18 +89,12 @@ class StepSystem:
         loc = {a: i for i, a in enumerate(agents)}
         edges = [k for k, e in enumerate(formation.edges) if e.tail in loc and e.head in loc]
         self.cls = classify_edges(formation.edges[k].kind for k in edges)
-        g = nx.DiGraph()
-        g.add_nodes_from(range(len(agents)))
-        for k in edges:
-            e = formation.edges[k]
-            g.add_edge(loc[e.tail], loc[e.head])
-        comps = [sorted(c) for c in nx.strongly_connected_components(g)]
-        comp_of = {a: ci for ci, c in enumerate(comps) for a in c}
-        sinks = [
-            ci
-            for ci, c in enumerate(comps)
-            if all(comp_of[h] == ci for a in c for h in g.successors(a))
-        ]
+        comps, succ = digraph_components(
+            len(agents),
+            [loc[formation.edges[k].tail] for k in edges],
+            [loc[formation.edges[k].head] for k in edges],
+        )
+        sinks = [ci for ci in range(len(comps)) if not succ[ci]]
         # one sink carries the trivial motions (a rigid formation has exactly one)
         main_sink = max(sinks, key=lambda ci: (len(comps[ci]), -ci)) if sinks else -1
         self.n_sinks = len(sinks)
@@ -114,7 +108,6 @@ class StepSystem:
             # scaling) about it moves other components, so its zero eigenvalue is not in
             # the sink's block.  Treat the formation as one block (exact, O(n^3)).
             comps = [list(range(len(agents)))]
-            comp_of = {a: 0 for a in comps[0]}
             main_sink = 0
         changing = {loc[formation.edges[k].tail] for k in free}
         rows_of: dict[int, list[int]] = {}

@@ -24,6 +24,7 @@ from hetform.analyses.check import (
     check_path,
     check_text,
 )
+from hetform.render.json import document
 
 SPECS_DIR = Path(__file__).resolve().parents[2] / "specs"
 
@@ -164,7 +165,7 @@ def reports() -> dict[str, FileReport]:
 @pytest.mark.parametrize("name", sorted(SPECS))
 def test_shipped_spec_verdict(name, reports):
     exp = SPECS[name]
-    d = reports[name].to_dict()
+    d = document(reports[name])
     assert d["status"] == exp.status
     assert d["name"] == name.removesuffix(".yaml")
     rig, per, real, mer = d["rigidity"], d["persistence"], d["realization"], d["merge"]
@@ -196,7 +197,7 @@ def test_shipped_spec_ranks(name, reports):
     # Required rank: 2n-2 heterogeneous, 2n-3 for a pure class; a minimal graph has exactly
     # that many edges and no redundant one.
     exp = SPECS[name]
-    d = reports[name].to_dict()
+    d = document(reports[name])
     n, m = len(exp.out_degree), sum(exp.out_degree.values())
     need = 2 * n - (2 if exp.cls == "heterogeneous" else 3)
     rig = d["rigidity"]
@@ -267,7 +268,7 @@ def test_shipped_spec_realizations_are_distinct_solutions(name, reports):
     for a, b in combinations(sigs, 2):
         assert np.max(np.abs(a - b)) > 1e-6
     # the selected one is the document's positions
-    d = rep.to_dict()["realization"]
+    d = document(rep)["realization"]
     sel = reals[d["selected"]]
     for a in ids:
         assert d["positions"][a] == pytest.approx(sel[a].tolist(), abs=1e-12)
@@ -319,7 +320,7 @@ def test_laman_distance_placements_are_two_up_to_reflection(reports):
 
 # ---------------------------------------------------------------- findings text
 def _errors(rep: FileReport) -> list[dict[str, object]]:
-    return [f for f in rep.to_dict()["findings"] if f["severity"] == "error"]
+    return [f for f in document(rep)["findings"] if f["severity"] == "error"]
 
 
 def test_not_rigid_finding_names_rank_and_motion(reports):
@@ -382,7 +383,7 @@ STABILITY_KEYS = {"certified", "spectral_abscissa", "rate", "realizations"}
 @pytest.mark.parametrize("name", sorted(SPECS))
 def test_file_report_document_shape(name, reports):
     rep = reports[name]
-    d = rep.to_dict()
+    d = document(rep)
     text = json.dumps(d, allow_nan=False)
     assert json.loads(text) == d
     assert FILE_REPORT_KEYS <= set(d)
@@ -416,7 +417,7 @@ def test_file_report_document_shape(name, reports):
 
 @pytest.mark.parametrize("name", ["two-agents.yaml", "triangle.yaml", "six-agents.yaml"])
 def test_stability_present_when_every_edge_has_a_gain(name, reports):
-    d = reports[name].to_dict()
+    d = document(reports[name])
     st = d["stability"]
     assert STABILITY_KEYS <= set(st)
     assert st["certified"] is True
@@ -429,7 +430,7 @@ def test_stability_present_when_every_edge_has_a_gain(name, reports):
 
 def test_two_agent_core_rate_is_the_smaller_gain(reports):
     # dz' = -(k1 g g^T + k2 (I - g g^T)) dz: eigenvalues -k1, -k2 (both 1.0 here).
-    st = reports["two-agents.yaml"].to_dict()["stability"]
+    st = document(reports["two-agents.yaml"])["stability"]
     assert st["spectral_abscissa"] == pytest.approx(-1.0, rel=1e-9)
 
 
@@ -446,7 +447,7 @@ def test_two_agent_core_rate_is_the_smaller_gain(reports):
 )
 def test_no_stability_without_gains(name, reports):
     # without every gain nothing about the closed loop is certified, and the JSON says so
-    st = reports[name].to_dict()["stability"]
+    st = document(reports[name])["stability"]
     assert st["evaluated"] is False and "was not evaluated" in st["reason"]
     assert "certified" not in st
     # stabilizability is tested only where it means something (rigid, non-degenerate,
@@ -478,7 +479,7 @@ edges:
 
 def test_unstable_gains_fail_with_stability_final():
     rep = check_text(UNSTABLE, "unstable.yaml")
-    d = rep.to_dict()
+    d = document(rep)
     assert d["status"] == STATUS_FAILED
     # structurally fine: rigid and persistent, so only stability can fail it
     assert d["rigidity"]["generically_rigid"] and d["rigidity"]["infinitesimally_rigid"]

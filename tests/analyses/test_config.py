@@ -21,6 +21,7 @@ from hetform.analyses.config import (
 )
 from hetform.cli import app
 from hetform.render.ci import ALL_RULES
+from hetform.render.json import document
 
 ROOT = Path(__file__).resolve().parents[2]
 SPECS_DIR = ROOT / "specs"
@@ -164,7 +165,7 @@ def test_inline_ignores_parses_comments():
 def test_reports_pickle():
     rep = check_path(SIX)
     again = pickle.loads(pickle.dumps(rep))
-    assert again.to_dict() == rep.to_dict()
+    assert document(again) == document(rep)
 
 
 # ---------------------------------------------------------------------- CLI

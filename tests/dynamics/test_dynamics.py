@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
+from hetform.core.errors import HetformWarning
 from hetform.core.model import (
     BEARING_ONLY,
     DISTANCE_ONLY,
@@ -27,9 +28,10 @@ from hetform.dynamics import (
     reduced_matrix,
     resolve_gains,
     stability,
-    trivial_motions,
     velocity,
 )
+from hetform.geometry.rigidity import trivial_motions
+from hetform.render.json import document
 
 CLASSES = [HETEROGENEOUS, DISTANCE_ONLY, BEARING_ONLY]
 
@@ -523,7 +525,7 @@ def test_stability_to_dict_is_plain_python():
     import json
 
     s = stability(two_agent_core(), two_agent_core().sketch())
-    d = s.to_dict()
+    d = document(s)
     json.dumps(d)
     assert d["certified"] is True and d["eigenvalues"][0]["im"] == 0.0
     assert d["certificate"]["check"]["ok"] is True
@@ -587,9 +589,9 @@ def test_single_agent_and_edgeless_formations():
 def test_large_systems_warn(monkeypatch):
     import hetform.dynamics as dyn
 
-    monkeypatch.setattr(dyn, "DENSE_LIMIT", 4)
+    monkeypatch.setattr(dyn.settings, "DENSE_LIMIT", 4)
     f = random_rigid(np.random.default_rng(0), 3)
-    with pytest.warns(dyn.HetformWarning, match="dense O"):
+    with pytest.warns(HetformWarning, match="dense O"):
         dyn.reduced_matrix(f, f.sketch(), None)
 
 
@@ -620,7 +622,8 @@ def test_block_certificate_composed_is_a_certificate_of_the_whole():
     import scipy.sparse
 
     from hetform.analyses.generate import grow
-    from hetform.dynamics import _components, _triangular, block_stability
+    from hetform.dynamics.components import strong_components as _components
+    from hetform.dynamics.stability import _triangular, block_stability
     from hetform.geometry.rigidity import trivial_basis
 
     A = np.array([[-1.0, 10.0], [0.0, -1.0]])

@@ -17,6 +17,7 @@ from hetform.geometry.pebble import (
     generic_rigidity,
     prefix_ranks,
 )
+from hetform.render.json import document
 
 
 # ----------------------------------------------------------------- brute force
@@ -291,7 +292,7 @@ def test_generic_rigidity_does_not_depend_on_edge_direction():
 
 
 def test_generic_rigidity_to_dict_is_plain():
-    d = generic_rigidity(formation({"A": "distance", "B": "distance"}, ["A->B", "B->A"])).to_dict()
+    d = document(generic_rigidity(formation({"A": "distance", "B": "distance"}, ["A->B", "B->A"])))
     assert d["redundant"] == [1] and d["rigid"] is True and d["formation_class"] == "distance-only"
 
 

@@ -19,6 +19,7 @@ from hetform.geometry.rigidity import (
     rigidity_matrix,
     trivial_motions,
 )
+from hetform.render.json import document
 
 SENSE = {"d": "distance", "b": "bearing"}
 
@@ -428,7 +429,7 @@ def test_positions_shape_is_checked():
 
 def test_result_to_dict_is_plain():
     f = formation("dbb", [(0, 0), (1, 0), (0, 1)], "A->B B->A C->A")
-    d = infinitesimal_rigidity(f).to_dict()
+    d = document(infinitesimal_rigidity(f))
     assert d["rigid"] is False and d["rank"] == 3
     assert d["motions"][0]["description"] == "C can move along (0.00, 1.00) relative to A, B"
     assert all(type(x) is float for x in d["singular_values"])

@@ -30,7 +30,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hetform.analyses.check import check_formation, file_report_dict
+from hetform.analyses.check import check_formation
 from hetform.core.model import DISTANCE, required_rank
 from hetform.geometry.pebble import generic_rigidity, prefix_ranks
 from hetform.geometry.rigidity import (
@@ -39,6 +39,7 @@ from hetform.geometry.rigidity import (
     sparse_singular_values,
 )
 from hetform.geometry.structure import merge_order
+from hetform.render.json import file_report_dict
 from tests.families import (
     GEOMETRIES,
     SEEDS,
@@ -634,7 +635,7 @@ def test_unilateral_chain_stability_vs_construction():
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 def test_check_large_unilateral_chain():
-    """6,000 agents (the size where check crashed in dynamics._l1_representative)."""
+    """6,000 agents (the size where check crashed in dynamics.stability._l1_representative)."""
     f = unilateral_chain(6000, 2)
     d = file_report_dict(check_formation(f))
     r, per = d["rigidity"], d["persistence"]

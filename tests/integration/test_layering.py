@@ -46,7 +46,16 @@ MODULES: dict[str, list[str]] = {
         "geometry.structure",
         "geometry",
     ],
-    "dynamics": ["dynamics"],
+    "dynamics": [
+        "dynamics.settings",
+        "dynamics.results",
+        "dynamics.field",
+        "dynamics.components",
+        "dynamics.reduction",
+        "dynamics.certificates",
+        "dynamics.stability",
+        "dynamics",
+    ],
     "synthesis": [
         "synthesis.settings",
         "synthesis.results",
@@ -72,8 +81,8 @@ MODULES: dict[str, list[str]] = {
         "analyses.batch",
         "analyses",
     ],
-    "render": ["render.text", "render.ci", "render.draw", "render"],
-    "cli": ["cli"],
+    "render": ["render.json", "render.text", "render.ci", "render.draw", "render"],
+    "cli": ["cli.common", "cli.commands", "cli"],
 }
 #: Root modules: the documented Python API names (re-exports, imported by no module of
 #: the package) and ``python -m hetform``.
@@ -301,6 +310,19 @@ def test_json_documents_are_made_only_in_render():
         and (lines := json_writers(ast.parse(p.read_text(encoding="utf-8"))))
     }
     assert bad == {}
+
+
+def test_results_carry_data_only():
+    # JSON views live in render/json.py (``document``), not on the result classes
+    bad = [
+        f"{m}:{node.lineno} {node.name}"
+        for m, p in _sources().items()
+        if m.split(".")[0] not in ("render", "cli")
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8")))
+        if isinstance(node, ast.FunctionDef)
+        and (node.name == "to_dict" or node.name.endswith("_dict"))
+    ]
+    assert bad == []
 
 
 # ----------------------------------------------------------- the checkers themselves can fail

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from hetform.analyses.check import check_path
+from hetform.render.json import document
 from tests.literature_cases import CASES, CITATIONS
 
 HERE = Path(__file__).resolve().parents[1] / "literature"
@@ -65,7 +66,7 @@ def test_corpus_is_complete() -> None:
 @pytest.mark.parametrize("case", list(_params()))
 def test_literature_case(case: dict) -> None:
     path = HERE / str(case["file"])
-    rep = check_path(path).to_dict()
+    rep = document(check_path(path))
     assert rep["status"] != "error", rep["findings"]
     assert rep["rigidity"] is not None and rep["persistence"] is not None
     expected = case["properties"]

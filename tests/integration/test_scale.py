@@ -28,6 +28,7 @@ from hetform.geometry.rigidity import (
 )
 from hetform.geometry.shape import ENUMERATION_WORK, _dedupe, enumeration_cap, realize
 from hetform.geometry.structure import merge_order
+from hetform.render.json import document
 
 
 def rebuild(f, positions=None, sensing=None, extra=(), merge=True):
@@ -196,10 +197,10 @@ def test_check_verdicts_equal_with_and_without_the_dense_svd(monkeypatch):
         pos, moved = degenerate(f, np.random.default_rng(seed), bad, realizable=True)
         assert bool(moved) == bool(bad)
         g = rebuild(f, pos)
-        dense = check_formation(g).to_dict()
+        dense = document(check_formation(g))
         assert dense["realization"]["method"] == "construction"
         monkeypatch.setattr(check_mod, "DENSE_RANK_AGENTS", 0)
-        fast = check_formation(g).to_dict()
+        fast = document(check_formation(g))
         monkeypatch.undo()
         assert dense["rigidity"]["rank_method"] == "svd"
         assert fast["rigidity"]["rank_method"] == "construction"
@@ -287,7 +288,7 @@ def test_check_says_when_the_shape_rank_is_not_computed(monkeypatch):
     )
     monkeypatch.setattr(check_mod, "DENSE_RANK_AGENTS", 0)
     monkeypatch.setattr(check_mod, "MAX_DENSE_AGENTS", 0)
-    d = check_formation(f).to_dict()
+    d = document(check_formation(f))
     assert d["realization"]["method"] == "least-squares"
     assert d["rigidity"]["infinitesimally_rigid"] is None
     (w,) = [x for x in d["findings"] if x["rule"] == "rigidity-shape-unchecked"]

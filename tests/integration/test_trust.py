@@ -15,10 +15,11 @@ from hypothesis import strategies as st
 
 from hetform.analyses.check import check_formation, check_path
 from hetform.core.model import make_formation
-from hetform.dynamics import _l1_representative
+from hetform.dynamics.stability import _l1_representative
 from hetform.geometry.rigidity import construction_rank, rigidity_matrix, trivial_basis
 from hetform.geometry.shape import _intersect, construction_order, exact_sketch, realize
 from hetform.io.spec import load_spec
+from hetform.render.json import document
 from tests.families import transform, unilateral_chain
 
 # ------------------------------------------------------------------ formations
@@ -79,7 +80,7 @@ DEGENERATE = [tangency, collinear_beyond, collinear_between]
 
 
 def _verdict(f):
-    d = check_formation(f).to_dict()
+    d = document(check_formation(f))
     return (
         d["status"],
         d["rigidity"]["generically_rigid"],
@@ -95,7 +96,7 @@ def _verdict(f):
 def test_exactly_degenerate_shape_is_never_certified(make):
     f = make()
     rep = check_formation(f)
-    d = rep.to_dict()
+    d = document(rep)
     assert d["status"] == "failed"
     assert d["rigidity"]["generically_rigid"] is True
     assert d["rigidity"]["infinitesimally_rigid"] is False
@@ -170,7 +171,7 @@ def test_overlapping_bearing_rays_are_a_continuum_not_an_inconsistency(make):
     assert "shape-continuum" in rules
     msg = next(x.message for x in rep.findings if x.rule == "shape-continuum")
     assert "C can slide along" in msg and "C->A" in msg and "C->B" in msg
-    d = rep.to_dict()
+    d = document(rep)
     assert d["realization"]["continuum"] is True
     assert d["realization"]["residual"] <= 1e-12
 
@@ -190,7 +191,7 @@ def test_reciprocal_pair_of_the_same_kind_counts_once_in_the_construction():
     )
     assert construction_order(f, (0, 1)) is None
     rep = check_formation(f)
-    d = rep.to_dict()
+    d = document(rep)
     assert "shape-inconsistent" not in {x.rule for x in rep.findings}
     assert d["rigidity"]["generically_rigid"] is False
     assert d["rigidity"]["infinitesimally_rigid"] is False
@@ -224,7 +225,7 @@ def test_not_generically_rigid_is_not_infinitesimally_rigid_even_without_a_shape
     )
     rep = check_formation(f)
     assert rep.shape.positions is None and rep.infinitesimal is None
-    d = rep.to_dict()
+    d = document(rep)
     assert d["rigidity"]["generically_rigid"] is False
     assert d["rigidity"]["infinitesimally_rigid"] is False
 
@@ -279,7 +280,7 @@ def test_spec_without_gains_fails_when_a_step_cannot_be_stabilized():
     assert rep.status == "failed"
     (bad,) = [x for x in rep.findings if x.rule == "stability-unstabilizable"]
     assert "no gain in [0.001, 1000] stabilizes" in bad.message
-    st = rep.to_dict()["stability"]
+    st = document(rep)["stability"]
     assert st["evaluated"] is False and st["stabilizable"] is False
     assert "was not evaluated" in st["reason"]
     assert [s["stabilizable"] for s in st["steps"]] == [True, False]
@@ -290,12 +291,12 @@ def test_spec_without_gains_says_stability_was_not_evaluated():
 
     rep = check_path("specs/six-agents-no-gains.yaml")
     assert rep.status == "certified"
-    st = rep.to_dict()["stability"]
+    st = document(rep)["stability"]
     assert st["evaluated"] is False and st["stabilizable"] is True
     assert "stability not evaluated (gains missing; every merge step can be stabilized)" in (
         verdict_line(rep)
     )
-    with_gains = check_path("specs/six-agents.yaml").to_dict()["stability"]
+    with_gains = document(check_path("specs/six-agents.yaml"))["stability"]
     assert with_gains["evaluated"] is True and with_gains["certified"] is True
 
 
@@ -323,7 +324,7 @@ def test_finite_flex_is_told_from_an_infinitesimal_one(name, flexes):
     rep = check_path(LIT + name + ".yaml")
     assert rep.infinitesimal is not None and not rep.infinitesimal.rigid
     assert rep.finite_flex is flexes
-    assert rep.to_dict()["realization"]["continuum"] is flexes
+    assert document(rep)["realization"]["continuum"] is flexes
 
 
 @pytest.mark.parametrize("name", ["sw-rectangle-opposite-lengths", "whiteley-prism-concurrent"])
@@ -367,7 +368,7 @@ def _corpus():
 
 
 def _full_verdict(f):
-    d = check_formation(f).to_dict()
+    d = document(check_formation(f))
     r, q, z = d["rigidity"], d["persistence"], d["realization"]
     return (
         d["status"],
@@ -425,5 +426,5 @@ def test_stabilizability_above_the_size_limit_is_an_info_not_a_verdict(monkeypat
     rep = check_path("specs/six-agents-no-gains.yaml")
     (info,) = [x for x in rep.findings if x.rule == "stability-unchecked"]
     assert info.severity == "info" and "above the limit of 3" in info.message
-    st = rep.to_dict()["stability"]
+    st = document(rep)["stability"]
     assert st["evaluated"] is False and st["stabilizable"] is None

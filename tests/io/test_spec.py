@@ -11,7 +11,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hetform.core.model import Loc, make_formation
+from hetform.core.model import Design, Loc, make_formation
 from hetform.io import strict_yaml as _yaml
 from hetform.io.spec import SPEC_RULES, LoadResult, load_spec, load_spec_text
 
@@ -79,6 +79,28 @@ def test_example_loads_with_the_right_values():
     assert f.merge == ((0, 1), (2,))
     assert f.merge_loc == (Loc(15, 5), Loc(16, 5))
     assert f.design == {"min_rate": 0.5, "gain_range": (0.1, 100.0)}
+    assert f.design_targets == Design(min_rate=0.5, gain_range=(0.1, 100.0), quoted_min_gains={})
+
+
+def test_design_targets_are_the_typed_design_section():
+    r = load(
+        """\
+        agents:
+          A: {sensing: distance, position: [0.0, 0.0]}
+          B: {sensing: bearing, position: [3.0, 4.0]}
+        edges:
+          - {from: A, to: B}
+          - {from: B, to: A}
+        design:
+          quoted_min_gains: {A->B: 2}
+        """
+    )
+    assert r.ok, r.findings
+    d = r.formation.design_targets
+    assert d == Design(min_rate=None, gain_range=None, quoted_min_gains={"A->B": 2.0})
+    assert isinstance(d.quoted_min_gains["A->B"], float)
+    plain = make_formation([("A", "distance", (0, 0)), ("B", "distance", (1, 0))], [("A", "B")])
+    assert plain.design_targets == Design()
 
 
 def test_bearing_is_normalised_and_constraints_derived_from_positions():

@@ -23,6 +23,7 @@ from hetform.nonlinear.equilibria import (
     find_equilibria,
     refine,
 )
+from hetform.render.json import document
 
 SIX = "specs/six-agents.yaml"
 
@@ -186,8 +187,8 @@ def test_six_agent_collinear_undesired_equilibrium():
 
 def test_same_seed_same_result():
     f = load_spec("specs/two-agents-moving.yaml").formation
-    a = find_equilibria(f, starts=16, seed=5).to_dict(f)
-    b = find_equilibria(f, starts=16, seed=5).to_dict(f)
+    a = document(find_equilibria(f, starts=16, seed=5), f)
+    b = document(find_equilibria(f, starts=16, seed=5), f)
     assert a == b
 
 

@@ -29,6 +29,7 @@ from hetform.nonlinear.simulate import (
     simulate,
     sweep,
 )
+from hetform.render.json import document
 from tests.nonlinear.test_equilibria import moving_separations
 
 SIX = "specs/six-agents.yaml"
@@ -74,7 +75,7 @@ def test_same_seed_same_numbers(six):
     f, shape = six
     a = simulate(f, perturbed_starts(shape.positions, 0.02, 4, 7), shape=shape, t_end=100.0)
     b = simulate(f, perturbed_starts(shape.positions, 0.02, 4, 7), shape=shape, t_end=100.0)
-    assert a.to_dict(f)["runs"] == b.to_dict(f)["runs"]
+    assert document(a, f)["runs"] == document(b, f)["runs"]
 
 
 def test_six_agents_small_perturbations_converge_to_the_drawn_shape(six):

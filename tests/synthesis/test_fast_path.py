@@ -457,15 +457,16 @@ def _quasi_triangular(rng: np.random.Generator, n: int, pairs: Sequence[int]) ->
 
 @pytest.mark.parametrize("leaf", [3, 64])
 def test_recursive_lyapunov_solve_matches_an_independent_solve(monkeypatch, leaf):
-    # T^T Y + Y T = C by the recursive Bartels-Stewart (dynamics._trlyap) = the Kronecker
+    # T^T Y + Y T = C by the recursive Bartels-Stewart (dynamics.certificates._trlyap) = the Kronecker
     # form (I (x) T^T + T^T (x) I) vec Y = vec C solved densely (small n), and = one dtrsyl
     # call on the whole equation (n = 200); 2 x 2 blocks sit exactly where a plain halving
     # would split them, so the split must move
     import scipy.linalg
 
-    from hetform import dynamics as dyn
+    from hetform.dynamics import certificates as dyn
+    from hetform.dynamics import settings as dyn_settings
 
-    monkeypatch.setattr(dyn, "TRLYAP_LEAF", leaf)
+    monkeypatch.setattr(dyn_settings, "TRLYAP_LEAF", leaf)
     rng = np.random.default_rng(11)
     n = 24 if leaf == 3 else 200
     mids = {n // 2 - 1, n // 4 - 1, (n // 2 + n) // 2 - 1, 3, 8}
@@ -496,7 +497,7 @@ def test_recursive_lyapunov_falls_back_to_one_call_when_a_block_is_scaled(monkey
     # dtrsyl call, which scales consistently: the same P
     import scipy.linalg
 
-    from hetform import dynamics as dyn
+    from hetform.dynamics import certificates as dyn
 
     rng = np.random.default_rng(12)
     n = 150

@@ -1,0 +1,661 @@
+"""Command-line interface: load, call one library function, render, set the exit code.
+
+Exit codes: 0 every file certified, 1 a finding of severity error, 2 usage
+error (bad option, missing file, nothing matched), 3 internal error.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import sys
+from dataclasses import replace
+from enum import Enum
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from hetform import __version__
+from hetform.analyses.batch import check_sources, gather_sources
+from hetform.analyses.check import (
+    STATUS_CERTIFIED,
+    FileReport,
+    gains_path,
+)
+from hetform.analyses.config import ConfigError, find_config, load_config
+from hetform.analyses.generate import grow
+from hetform.cli.common import (
+    EXIT_FINDINGS,
+    EXIT_INTERNAL,
+    EXIT_OK,
+    EXIT_USAGE,
+    console,
+    dynamics_spec,
+    emit,
+    err,
+    progress,
+    read_stdin,
+    valid_formation,
+    write_output,
+)
+from hetform.core.errors import HetformError, UsageError
+from hetform.io.spec import load_spec
+from hetform.io.writespec import formation_yaml, write_spec, write_text_atomic
+from hetform.render.ci import (
+    ALL_RULES,
+    failing,
+    render_github,
+    render_junit,
+    render_rules,
+    render_sarif,
+    render_schema,
+)
+from hetform.render.draw import LABELS_MAX_AGENTS, draw_spec_formation, output_format
+from hetform.render.json import (
+    equilibria_json,
+    render_gains_json,
+    render_json,
+    robustness_json,
+    simulate_json,
+    sweep_json,
+)
+from hetform.render.text import (
+    gains_markdown,
+    print_findings,
+    render_gains_text,
+    render_text,
+)
+
+app = typer.Typer(
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    no_args_is_help=True,
+    help="Design and certification of formations with heterogeneous (distance / bearing) sensing.",
+)
+
+
+class Format(str, Enum):
+    text = "text"
+    json = "json"
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"hetform {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """hetform reads YAML formation specs and answers with evidence."""
+
+
+class CheckFormat(str, Enum):
+    text = "text"
+    json = "json"
+    github = "github"
+    sarif = "sarif"
+    junit = "junit"
+
+
+def _plain_text(reports: list[FileReport], details: bool) -> str:
+    buf = io.StringIO()
+    con = Console(file=buf, highlight=False, soft_wrap=True, width=100, color_system=None)
+    render_text(reports, con, details=details)
+    return buf.getvalue()
+
+
+@app.command()
+def check(
+    paths: list[Path] = typer.Argument(
+        ...,
+        help="Spec files, directories (searched for *.yaml, *.yml), globs (quoted, ** recurses) "
+        "or - for standard input.",
+    ),
+    fmt: CheckFormat | None = typer.Option(
+        None,
+        "--format",
+        "-f",
+        help="Output format (default: github when GITHUB_ACTIONS=true, else text).",
+        show_default=False,
+    ),
+    brief: bool = typer.Option(False, "--brief", "-b", help="Only verdict lines and findings."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Write the report to this file (atomically), not stdout."
+    ),
+    strict: bool = typer.Option(False, "--strict", help="Warnings fail too (exit 1)."),
+    allow_empty: bool = typer.Option(
+        False, "--allow-empty", help="No spec file matched: exit 0 instead of 2."
+    ),
+    stdin_filename: str = typer.Option(
+        "<stdin>", "--stdin-filename", help="The path reported for the spec read from -."
+    ),
+    config_file: Path | None = typer.Option(
+        None,
+        "--config",
+        help="Severities and ignores from this TOML file (default: .hetform.toml or "
+        "pyproject.toml \\[tool.hetform], searched from the current folder upwards).",
+        show_default=False,
+    ),
+    jobs: int = typer.Option(
+        1, "--jobs", "-j", min=0, help="Check files in N processes (0: one per CPU)."
+    ),
+) -> None:
+    """Validate specs; verdicts on rigidity, persistence, leaders, realizations and merge order."""
+    if fmt is None:
+        fmt = CheckFormat.github if os.environ.get("GITHUB_ACTIONS") == "true" else CheckFormat.text
+    try:
+        config = (
+            load_config(config_file, ALL_RULES)
+            if config_file is not None
+            else find_config(Path.cwd(), ALL_RULES)
+        )
+        config = replace(config, known=frozenset(ALL_RULES))  # inline ignore ids are checked
+    except ConfigError as exc:
+        err(str(exc))
+        raise typer.Exit(EXIT_USAGE) from None
+    try:
+        sources = gather_sources(paths)
+        if not sources and not allow_empty:
+            raise UsageError("no spec files matched (looked for *.yaml and *.yml)")
+        reports = check_sources(
+            sources, config, jobs or os.cpu_count() or 1, stdin_filename, read_stdin
+        )
+    except UsageError as exc:
+        err(str(exc))
+        raise typer.Exit(EXIT_USAGE) from None
+    if not sources:
+        Console(stderr=True, soft_wrap=True).print(
+            "hetform: no spec files matched (looked for *.yaml and *.yml); --allow-empty",
+            highlight=False,
+            markup=False,
+        )
+    if fmt is CheckFormat.json:
+        text = render_json(reports)
+    elif fmt is CheckFormat.github:
+        text = render_github(reports)
+    elif fmt is CheckFormat.sarif:
+        text = render_sarif(reports)
+    elif fmt is CheckFormat.junit:
+        text = render_junit(reports, strict=strict)
+    elif output is not None:
+        text = _plain_text(reports, not brief)
+    else:
+        text = ""
+        render_text(reports, console(), details=not brief)
+    write_output(text, output)
+    bad = any(failing(r, strict=strict) for r in reports)
+    raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
+
+
+@app.command()
+def rules() -> None:
+    """List every rule id hetform reports, with its one-line description."""
+    sys.stdout.write(render_rules())
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema (draft 2020-12) of spec format 1, for editors and CI."""
+    sys.stdout.write(render_schema())
+
+
+@app.command()
+def gains(
+    spec: Path = typer.Argument(..., help="The spec file."),
+    fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
+    report: Path | None = typer.Option(None, "--report", help="Write a Markdown stability report."),
+    write: Path | None = typer.Option(
+        None, "--write-spec", help="Write the spec with the gains filled in."
+    ),
+    overwrite: bool = typer.Option(
+        False, "--overwrite", help="Allow --write-spec to replace the input."
+    ),
+    min_rate: float | None = typer.Option(
+        None, "--min-rate", min=0.0, help="Required decay rate of every merged formation."
+    ),
+    gain_range: tuple[float, float] | None = typer.Option(
+        None, "--gain-range", help="Gain search range LO HI."
+    ),
+    maximize: bool = typer.Option(
+        False, "--maximize-rate", help="Choose the free gains that maximise the final decay rate."
+    ),
+    per_edge: bool = typer.Option(
+        False, "--per-edge", help="With --maximize-rate: one gain per edge, not per step."
+    ),
+    with_robustness: bool = typer.Option(
+        False, "--robustness", help="With --report: append the sensing-mode robustness section."
+    ),
+) -> None:
+    """Per merge step: exact minimal gain, the paper's bound, gains to use, certificates, margins."""
+    if gain_range is not None and not (0 < gain_range[0] < gain_range[1]):
+        err("--gain-range needs 0 < LO < HI")
+        raise typer.Exit(EXIT_USAGE)
+    if not spec.is_file():
+        err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
+        raise typer.Exit(EXIT_USAGE)
+    prog, cb = progress("gains")
+    try:
+        with prog:
+            g = gains_path(
+                spec,
+                gain_range=gain_range,
+                min_rate=min_rate,
+                maximize_rate=maximize,
+                per_edge=per_edge,
+                progress=cb,
+            )
+    except OSError as exc:
+        err(f"{spec}: cannot read: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    if fmt is Format.json:
+        sys.stdout.write(render_gains_json([g]))
+    else:
+        render_gains_text([g], console())
+    try:
+        if report is not None:
+            md = gains_markdown(g)
+            if with_robustness and g.check.formation is not None:
+                md += _robustness_section(g.check.formation)
+            write_text_atomic(md, report)
+        if write is not None and g.result is not None:
+            write_spec(
+                spec.read_text(encoding="utf-8-sig"),
+                g.result.gains,
+                write,
+                source_path=spec,
+                overwrite_input=overwrite,
+            )
+    except (HetformError, OSError) as exc:
+        err(str(exc))
+        raise typer.Exit(EXIT_USAGE) from None
+    raise typer.Exit(EXIT_OK if g.status == STATUS_CERTIFIED else EXIT_FINDINGS)
+
+
+@app.command()
+def generate(
+    agents: int = typer.Option(..., "--agents", "-n", min=2, help="Number of agents."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (same seed, same file)."),
+    interconnection_share: float = typer.Option(
+        0.3,
+        "--interconnection-share",
+        min=0.0,
+        max=1.0,
+        help="Probability that an agent joins by interconnection (C2) rather than unilaterally.",
+    ),
+    bearing_share: float = typer.Option(
+        0.5, "--bearing-share", min=0.0, max=1.0, help="Probability that an agent senses bearing."
+    ),
+    gain: float = typer.Option(1.0, "--gain", min=0.0, help="Gain on every edge."),
+    certify: bool = typer.Option(
+        True,
+        "--certify/--no-certify",
+        help="Redraw interconnection steps until each merged formation certifies at the gains "
+        "(each try costs dense O(b^3) work on the sink component of b coordinates); "
+        "--no-certify writes the first placement, which `hetform check` may then reject.",
+    ),
+    out: Path = typer.Option(..., "--output", "-o", help="The spec file to write."),
+) -> None:
+    """Write a random minimally persistent formation grown by the paper's merge cases."""
+    prog, cb = progress("generate")
+    with prog:
+        f = grow(
+            agents,
+            seed=seed,
+            interconnection_share=interconnection_share,
+            bearing_share=bearing_share,
+            gains=gain,
+            certify=certify,
+            progress=cb,
+        )
+    note = (
+        f"generated by hetform {__version__}: hetform generate --agents {agents} --seed {seed} "
+        f"--interconnection-share {interconnection_share:g} --bearing-share "
+        f"{bearing_share:g} --gain {gain:g}" + ("" if certify else " --no-certify")
+    )
+    write_output(formation_yaml(f, comment=note), out)
+    typer.echo(f"{out}: {f.n} agents, {f.m} edges, {len(f.merge or ())} merge steps")
+
+
+@app.command()
+def draw(
+    spec: Path = typer.Argument(..., help="The spec file."),
+    out: Path = typer.Option(..., "--output", "-o", help="The picture: .png, .svg or .pdf."),
+    title: str | None = typer.Option(
+        None, "--title", help="Title (default: name, size, class, leader structure)."
+    ),
+    labels: bool | None = typer.Option(
+        None,
+        "--labels/--no-labels",
+        help="Agent ids, edge constraints and merge steps (default: on up to "
+        f"{LABELS_MAX_AGENTS} agents).",
+        show_default=False,
+    ),
+) -> None:
+    """Draw the formation: agents by sensing, edges as labelled arrows, leaders, merge steps."""
+    try:
+        output_format(out)
+        loaded = load_spec(spec) if spec.is_file() else None
+    except ValueError as exc:
+        err(str(exc))
+        raise typer.Exit(EXIT_USAGE) from None
+    except OSError as exc:
+        err(f"{spec}: cannot read: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    if loaded is None:
+        err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
+        raise typer.Exit(EXIT_USAGE)
+    if loaded.formation is None or not loaded.ok:
+        print_findings(console(), str(spec), loaded.findings)
+        raise typer.Exit(EXIT_FINDINGS)
+    f = loaded.formation
+    try:
+        info, source = draw_spec_formation(f, out, title=title, labels=labels)
+    except OSError as exc:
+        err(f"{out}: cannot write: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    if source != "realization":
+        err(f"note: {spec} has no realization; drew the {source} positions instead")
+    typer.echo(f"{out}: drawn {f.n} agents, {f.m} edges ({info.width_px} x {info.height_px} px)")
+
+
+# ---- simulate / equilibria (issue 4)
+class StartFrom(str, Enum):
+    target = "target"
+    sketch = "sketch"
+
+
+@app.command()
+def simulate(
+    spec: Path = typer.Argument(..., help="The spec file (every edge needs a gain)."),
+    perturb: float | None = typer.Option(
+        None,
+        "--perturb",
+        min=0.0,
+        help="Perturbation SIGMA added to every coordinate, N(0, (SIGMA x diameter)^2): "
+        "relative to the target shape's diameter (largest extent) (default: 0.05, or 0 with "
+        "--from sketch / --initial).",
+        show_default=False,
+    ),
+    runs: int | None = typer.Option(
+        None,
+        "--runs",
+        "-n",
+        min=1,
+        help="Number of runs (default: 20, or 1 with --from sketch / --initial).",
+        show_default=False,
+    ),
+    seed: int = typer.Option(0, "--seed", help="Random seed (same seed, same numbers)."),
+    start: StartFrom = typer.Option(
+        StartFrom.target,
+        "--from",
+        help="Start from the target shape (perturbed) or the spec's sketch positions.",
+    ),
+    initial: Path | None = typer.Option(
+        None, "--initial", help="Initial positions: YAML or JSON mapping agent id -> [x, y]."
+    ),
+    sweep_list: str | None = typer.Option(
+        None,
+        "--sweep",
+        help="Basin estimate: comma-separated SIGMAs (e.g. 0.05,0.1,0.2) or `auto` "
+        "(0.001,0.002,0.005,...,0.5,1); --runs runs per SIGMA.",
+        show_default=False,
+    ),
+    t_end: float | None = typer.Option(
+        None,
+        "--t-end",
+        min=0.0,
+        help="Horizon (default: 20 / certified decay rate, capped at 1e4 / smallest gain).",
+        show_default=False,
+    ),
+    tol: float = typer.Option(
+        1e-3,
+        "--tol",
+        min=0.0,
+        help="Converged when every constraint error (relative distance, unit-bearing "
+        "difference) is at most this.",
+    ),
+    fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Write the report to this file (atomically)."
+    ),
+    plot: Path | None = typer.Option(
+        None,
+        "--plot",
+        help="Trajectories (up to 10 runs; with --sweep: the basin) as .png, .svg or .pdf.",
+    ),
+) -> None:
+    """Integrate the nonlinear closed loop; classify each run; --sweep estimates the basin."""
+    from hetform.core.errors import SpecError
+    from hetform.nonlinear import simulate as _sim
+    from hetform.render import text as _report
+    from hetform.render.draw import plot_basin, plot_trajectories
+
+    if plot is not None:
+        try:
+            output_format(plot)
+        except ValueError as exc:
+            err(str(exc))
+            raise typer.Exit(EXIT_USAGE) from None
+    f, shape = dynamics_spec(spec)
+    target = shape.positions
+    base = None
+    if initial is not None:
+        try:
+            base = _sim.load_initial(str(initial), initial.read_text(encoding="utf-8-sig"), f)
+        except (OSError, UnicodeDecodeError) as exc:
+            err(f"{initial}: cannot read: {getattr(exc, 'strerror', None) or exc}")
+            raise typer.Exit(EXIT_USAGE) from None
+        except SpecError as exc:
+            err(str(exc))
+            raise typer.Exit(EXIT_USAGE) from None
+    elif start is StartFrom.sketch:
+        base = f.sketch()
+        if base is None:
+            err(f"{spec}: --from sketch needs a position for every agent in the spec")
+            raise typer.Exit(EXIT_USAGE)
+    sigma = perturb if perturb is not None else (0.05 if base is None else 0.0)
+    n_runs = runs if runs is not None else (20 if base is None else 1)
+    if sweep_list is not None:
+        try:
+            sigmas = (
+                list(_sim.DEFAULT_SIGMAS)
+                if sweep_list.strip() == "auto"
+                else [float(x) for x in sweep_list.split(",") if x.strip()]
+            )
+            if not sigmas or any(not (s >= 0) for s in sigmas):
+                raise ValueError
+        except ValueError:
+            err(
+                f"--sweep {sweep_list!r}: write comma-separated non-negative numbers, e.g. "
+                "--sweep 0.05,0.1,0.2, or --sweep auto"
+            )
+            raise typer.Exit(EXIT_USAGE) from None
+        prog, cb = progress("sweep")
+        with prog:
+            sw = _sim.sweep(
+                f,
+                sigmas,
+                runs=n_runs,
+                seed=seed,
+                target=target,
+                shape=shape,
+                progress=cb,
+                t_end=t_end,
+                tol=tol,
+            )
+        emit(
+            sweep_json(sw, f) if fmt is Format.json else None,
+            output,
+            lambda con: _report.render_sweep_text(str(spec), sw, con),
+        )
+        if plot is not None:
+            plot_basin(sw.sigmas, sw.fractions, plot, title=f"{f.name}: basin estimate")
+        certain = sw.largest_certain is not None and sw.largest_certain >= max(sigmas)
+        raise typer.Exit(EXIT_OK if certain else EXIT_FINDINGS)
+    assert target is not None
+    X0 = _sim.perturbed_starts(target if base is None else base, sigma, n_runs, seed)
+    prog, cb = progress("simulate")
+    with prog:
+        res = _sim.simulate(
+            f,
+            X0,
+            target=target,
+            shape=shape,
+            sigma=sigma,
+            seed=seed,
+            record=10 if plot is not None else 0,
+            progress=cb,
+            t_end=t_end,
+            tol=tol,
+        )
+    emit(
+        simulate_json(res, f) if fmt is Format.json else None,
+        output,
+        lambda con: _report.render_simulate_text(str(spec), res, f, con),
+    )
+    if plot is not None:
+        plot_trajectories(
+            f,
+            target,
+            list(res.trajectories),
+            plot,
+            title=f"{f.name}: {len(res.trajectories)} run(s)",
+        )
+    ok = all(r.outcome == "desired" for r in res.runs)
+    raise typer.Exit(EXIT_OK if ok else EXIT_FINDINGS)
+
+
+@app.command()
+def equilibria(
+    spec: Path = typer.Argument(..., help="The spec file (every edge needs a gain)."),
+    starts: int = typer.Option(64, "--starts", min=0, help="Random starts of the root finder."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (same seed, same result)."),
+    fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Write the report to this file (atomically)."
+    ),
+) -> None:
+    """Equilibria and moving formations of the closed loop: kind, violated constraints, stability.
+
+    Exit 1 when a configuration other than the desired shape is attractive (or the
+    desired shape is not stable), else 0.
+    """
+    from hetform.nonlinear.equilibria import find_equilibria
+    from hetform.render import text as _report
+
+    f, shape = dynamics_spec(spec)
+    prog, cb = progress("equilibria")
+    with prog:
+        res = find_equilibria(
+            f,
+            shape.positions,
+            starts=starts,
+            seed=seed,
+            shape=shape,
+            callback=lambda d, t: cb(float(d), float(t)),
+        )
+    emit(
+        equilibria_json(res, f) if fmt is Format.json else None,
+        output,
+        lambda con: _report.render_equilibria_text(str(spec), res, f, con),
+    )
+    bad = any(e.kind != "desired" and e.stable for e in res.equilibria)
+    desired_ok = any(e.kind == "desired" and e.stable for e in res.equilibria)
+    raise typer.Exit(EXIT_FINDINGS if bad or not desired_ok else EXIT_OK)
+
+
+# ---- robustness (issue 7)
+class RobustFormat(str, Enum):
+    text = "text"
+    json = "json"
+    markdown = "markdown"
+
+
+def _robustness_section(formation) -> str:  # type: ignore[no-untyped-def]
+    """The robustness section appended to ``gains --report --robustness``."""
+    from hetform.analyses.robustness import RobustnessError
+    from hetform.analyses.robustness import robustness as analyse
+    from hetform.render.text import robustness_markdown
+
+    try:
+        return "\n" + robustness_markdown(analyse(formation), standalone=False)
+    except RobustnessError as exc:
+        return f"\n## Sensing-mode robustness\n\nNot evaluated: {exc}\n"
+
+
+@app.command()
+def robustness(
+    spec: Path = typer.Argument(..., help="The spec file."),
+    fmt: RobustFormat = typer.Option(RobustFormat.text, "--format", "-f", help="Output format."),
+    output: Path | None = typer.Option(
+        None, "--output", "-o", help="Write the report to this file (atomically), not stdout."
+    ),
+    exhaustive_limit: int = typer.Option(
+        12, "--exhaustive-limit", min=0, max=16, help="Evaluate all 2^n assignments up to this n."
+    ),
+    samples: int = typer.Option(
+        200, "--samples", min=0, help="Beyond the limit: random assignments besides singles/pairs."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of the random sample."),
+    require_safe: bool = typer.Option(
+        False, "--require-safe", help="Exit 1 unless the spec and every single switch are safe."
+    ),
+) -> None:
+    """May each agent switch between distance and bearing sensing? Singles, pairs, all, merge."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from hetform.analyses.robustness import RobustnessError
+    from hetform.analyses.robustness import robustness as analyse
+    from hetform.render.text import render_robustness_text, robustness_markdown
+
+    f = valid_formation(spec)
+    con = Console(stderr=True)
+    prog = Progress(
+        TextColumn("assignments"), BarColumn(), MofNCompleteColumn(), console=con,
+        transient=True, disable=not con.is_terminal,
+    )  # fmt: skip
+    task = prog.add_task("assignments", total=None)
+    try:
+        with prog:
+            res = analyse(
+                f, exhaustive_limit=exhaustive_limit, samples=samples, seed=seed,
+                progress=lambda done, total: prog.update(task, completed=done, total=total),
+            )  # fmt: skip
+    except RobustnessError as exc:
+        err(str(exc))
+        raise typer.Exit(EXIT_FINDINGS) from None
+    if fmt is RobustFormat.json:
+        text = robustness_json(res)
+    elif fmt is RobustFormat.markdown:
+        text = robustness_markdown(res)
+    elif output is not None:
+        buf = io.StringIO()
+        render_robustness_text(res, Console(file=buf, width=100, color_system=None))
+        text = buf.getvalue()
+    else:
+        text = ""
+        render_robustness_text(res, console())
+    write_output(text, output)
+    bad = require_safe and not (res.identity.safe and res.all_single_safe)
+    raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
+
+
+def main() -> None:
+    """Console-script entry point: never lets a traceback reach the user.
+
+    typer/click handle usage errors themselves (exit 2) and ``typer.Exit``; any
+    other exception is an internal error (exit 3), reported in one line.
+    """
+    try:
+        app()
+    except SystemExit:
+        raise
+    except Exception as exc:  # noqa: BLE001 - last line of defence
+        err(f"internal error: {type(exc).__name__}: {exc} (please report this)")
+        sys.exit(EXIT_INTERNAL)
