@@ -38,7 +38,17 @@ LAYERS = [
 #: ``__init__`` is its layer's name and comes last in it).
 MODULES: dict[str, list[str]] = {
     "core": ["core.threads", "core.errors", "core.model", "core.rules", "core"],
-    "io": ["io.strict_yaml", "io.spec", "io.writespec", "io"],
+    "io": [
+        "io.strict_yaml",
+        "io.values",
+        "io.agents",
+        "io.edges",
+        "io.merge",
+        "io.design",
+        "io.spec",
+        "io.writespec",
+        "io",
+    ],
     "geometry": [
         "geometry.pebble",
         "geometry.rigidity",
