@@ -18,25 +18,10 @@ import hetform.synthesis as syn
 from hetform.analyses.generate import grow
 from hetform.dynamics import check_certificate, eigenvector_certificate, lyapunov_certificate
 from hetform.geometry.structure import merge_order
+from tests.synthesis.pencils import hidden_pencil
 
 LO, HI = 1e-3, 1e3
-
-
-def _hidden(blocks0, blocks1, n_rest=110, seed=0):
-    """``T blockdiag(B0, C) T^-1`` and ``T blockdiag(B1, 0) T^-1``: the pencil's set is B's."""
-    rng = np.random.default_rng(seed)
-    C = (
-        -np.diag(rng.uniform(0.8, 3.0, n_rest))
-        + 0.2 * rng.normal(size=(n_rest, n_rest)) / n_rest**0.5
-    )
-    b = blocks0.shape[0]
-    A0 = np.zeros((b + n_rest, b + n_rest))
-    A1 = np.zeros_like(A0)
-    A0[:b, :b], A0[b:, b:] = blocks0, C
-    A1[:b, :b] = blocks1
-    T = np.eye(b + n_rest) + 0.3 * rng.normal(size=A0.shape) / math.sqrt(b + n_rest)
-    Ti = np.linalg.inv(T)
-    return T @ A0 @ Ti, T @ A1 @ Ti
+_hidden = hidden_pencil
 
 
 def _fast(A0, A1, k_ref, r=0.0, lo=LO, hi=HI):

@@ -35,6 +35,7 @@ from hetform.synthesis.crossings import crossing_level_set
 from hetform.synthesis.pencil import ModalPencil, SchurPencil
 from hetform.synthesis.system import StepSystem
 from tests import families as fam
+from tests.synthesis.pencils import hidden_pencil as _hidden
 
 LO, HI = 1e-3, 1e3
 #: Interval ends agree to this relative precision (each is refined to 1e-12 or found as a
@@ -42,23 +43,6 @@ LO, HI = 1e-3, 1e3
 END_RTOL = 1e-6
 #: Dense-scan gains closer than this (relative) to an end are not compared.
 SCAN_GAP = 1e-4
-
-
-def _hidden(
-    b0: np.ndarray, b1: np.ndarray, n_rest: int, seed: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """``T diag(b0, C) T^-1``, ``T diag(b1, 0) T^-1``: the set is ``b0 + k b1``'s (C stable)."""
-    rng = np.random.default_rng(seed)
-    C = (
-        -np.diag(rng.uniform(0.8, 3.0, n_rest))
-        + 0.2 * rng.normal(size=(n_rest, n_rest)) / n_rest**0.5
-    )
-    b = b0.shape[0]
-    A0 = np.zeros((b + n_rest, b + n_rest))
-    A1 = np.zeros_like(A0)
-    A0[:b, :b], A0[b:, b:], A1[:b, :b] = b0, C, b1
-    T = np.eye(b + n_rest) + 0.3 * rng.normal(size=A0.shape) / math.sqrt(b + n_rest)
-    return T @ A0 @ np.linalg.inv(T), T @ A1 @ np.linalg.inv(T)
 
 
 def _synthetic() -> list[tuple[str, np.ndarray, np.ndarray]]:
