@@ -475,7 +475,7 @@ class StepSystem:
         key = frozenset(b.agents)
         if self.pencil is None or self.pencil.k != k:
             ill: list[bool] = []
-            pe = None
+            pe: Pencil | None = None
             if not self.skip_eig(key):
                 pe = ModalPencil.make(b.A0, b.A1, k, settings.FAST_COND_LIMIT, ill)
                 if ill:
