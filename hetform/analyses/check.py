@@ -30,7 +30,7 @@ from hetform.geometry.rigidity import (
 from hetform.geometry.shape import LSQ_STARTS, ShapeResult, flexes_finitely, realize
 from hetform.geometry.structure import MergeResult, Persistence, merge_order, persistence
 from hetform.io.spec import load_spec, load_spec_text
-from hetform.synthesis import GainsResult, StepStability, certify_steps, synthesize
+from hetform.synthesis import GainsOptions, GainsResult, StepStability, certify_steps, synthesize
 
 #: A rigid shape whose smallest singular value is below this fraction of the
 #: largest is reported as close to degenerate (slow modes, large gains needed).
@@ -645,10 +645,7 @@ def gains_formation(
     formation: Formation,
     *,
     path: str | None = None,
-    gain_range: tuple[float, float] | None = None,
-    min_rate: float | None = None,
-    maximize_rate: bool = False,
-    per_edge: bool = False,
+    options: GainsOptions | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> GainsReport:
     """Check the formation, then synthesize gains along its merge order.
@@ -672,24 +669,17 @@ def gains_formation(
             )
         )
         return GainsReport(rep.path, STATUS_FAILED, sort_findings(findings), rep)
-    quoted = dict(formation.design_targets.quoted_min_gains)
-    res = synthesize(
-        formation,
-        shape.positions,
-        mer,
-        gain_range=gain_range,
-        min_rate=min_rate,
-        maximize_rate=maximize_rate,
-        per_edge=per_edge,
-        quoted=quoted,  # type: ignore[arg-type]
-        progress=progress,
-    )
+    res = synthesize(formation, shape.positions, mer, options, progress=progress)
     findings.extend(res.findings)
     status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
     return GainsReport(rep.path, status, sort_findings(findings), rep, res)
 
 
-def gains_path(path: str | os.PathLike[str], **options: object) -> GainsReport:
+def gains_path(
+    path: str | os.PathLike[str],
+    options: GainsOptions | None = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> GainsReport:
     """Load ``path`` and run :func:`gains_formation` (OSError propagates)."""
     loaded = load_spec(path)
     if loaded.formation is None or not loaded.ok:
@@ -697,4 +687,4 @@ def gains_path(path: str | os.PathLike[str], **options: object) -> GainsReport:
             path=str(path), status=STATUS_ERROR, findings=sort_findings(list(loaded.findings))
         )
         return GainsReport(str(path), STATUS_ERROR, rep.findings, rep)
-    return gains_formation(loaded.formation, path=str(path), **options)  # type: ignore[arg-type]
+    return gains_formation(loaded.formation, path=str(path), options=options, progress=progress)

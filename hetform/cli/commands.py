@@ -66,6 +66,7 @@ from hetform.render.text import (
     render_gains_text,
     render_text,
 )
+from hetform.synthesis import GainsOptions
 
 app = typer.Typer(
     add_completion=False,
@@ -242,14 +243,8 @@ def gains(
     prog, cb = progress("gains")
     try:
         with prog:
-            g = gains_path(
-                spec,
-                gain_range=gain_range,
-                min_rate=min_rate,
-                maximize_rate=maximize,
-                per_edge=per_edge,
-                progress=cb,
-            )
+            options = GainsOptions(gain_range, min_rate, maximize, per_edge)
+            g = gains_path(spec, options, progress=cb)
     except OSError as exc:
         err(f"{spec}: cannot read: {exc.strerror or exc}")
         raise typer.Exit(EXIT_USAGE) from None

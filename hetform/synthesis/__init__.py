@@ -60,6 +60,7 @@ from hetform.synthesis.driver import certify_steps, default_gain, synthesize
 from hetform.synthesis.findings import format_intervals
 from hetform.synthesis.level_set import Criterion, level_set
 from hetform.synthesis.results import (
+    GainsOptions,
     GainsResult,
     Interval,
     Margin,
@@ -71,6 +72,7 @@ from hetform.synthesis.system import LevelSet, StepSystem
 
 __all__ = [
     "Criterion",
+    "GainsOptions",
     "GainsResult",
     "Interval",
     "LevelSet",

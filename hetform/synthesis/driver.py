@@ -24,6 +24,7 @@ from hetform.synthesis.maximize import maximize_rate
 from hetform.synthesis.paper import paper_condition
 from hetform.synthesis.pencil import Pencil
 from hetform.synthesis.results import (
+    GainsOptions,
     GainsResult,
     Interval,
     Margin,
@@ -112,11 +113,8 @@ def synthesize(
     formation: Formation,
     target: np.ndarray,
     merge: MergeResult,
+    options: GainsOptions | None = None,
     *,
-    gain_range: tuple[float, float] | None = None,
-    min_rate: float | None = None,
-    maximize_rate: bool = False,
-    per_edge: bool = False,
     quoted: dict[str, float] | None = None,
     margins: bool = True,
     use_structure: bool = True,
@@ -132,15 +130,14 @@ def synthesize(
         The selected realization.
     merge : MergeResult
         The merge order (given or derived) from :func:`hetform.geometry.structure.merge_order`.
-    gain_range : (lo, hi), optional
-        Search range (default spec ``design.gain_range`` or :data:`settings.SEARCH_RANGE`).
-    min_rate : float, optional
-        Required decay rate of every merged formation (default spec ``design.min_rate``).
-    maximize_rate : bool
-        Choose the free gains to maximise the final decay rate (per step group,
-        or per edge with ``per_edge``).
+    options : GainsOptions, optional
+        The search range (default the spec's ``design.gain_range``, else
+        :data:`settings.SEARCH_RANGE`), the required decay rate of every merged formation
+        (default the spec's ``design.min_rate``) and whether to maximise the final decay
+        rate (per step group, or per edge).
     quoted : dict, optional
-        Edge key -> minimal gain quoted by the paper, shown beside hetform's.
+        Edge key -> minimal gain quoted by the paper, shown beside hetform's (default the
+        spec's ``design.quoted_min_gains``).
     use_structure : bool
         Assemble only the changed components from the incremental SCC structure
         (:class:`ComponentTracker`; default).  False rebuilds every step's components from
@@ -153,11 +150,12 @@ def synthesize(
     -------
     GainsResult
     """
+    opts = options or GainsOptions()
     design = formation.design_targets
-    lo, hi = gain_range or design.gain_range or settings.SEARCH_RANGE
-    if min_rate is None:
-        min_rate = design.min_rate
-    run = _Run(formation, target, float(lo), float(hi), min_rate, dict(quoted or {}), use_structure)
+    lo, hi = opts.gain_range or design.gain_range or settings.SEARCH_RANGE
+    min_rate = design.min_rate if opts.min_rate is None else opts.min_rate
+    quoted = dict(design.quoted_min_gains) if quoted is None else dict(quoted)
+    run = _Run(formation, target, float(lo), float(hi), min_rate, quoted, use_structure)
     total = len(merge.steps) + 1
 
     def tick(done: int) -> None:
@@ -169,8 +167,8 @@ def synthesize(
             tick(si)
         run.steps.append(_step(run, si, st))
     tick(len(merge.steps))
-    final, spec_rate, maxinfo = _final(run, merge, maximize_rate, per_edge)
-    marg = _final_margins(run, merge, final, per_edge) if margins else []
+    final, spec_rate, maxinfo = _final(run, merge, opts.maximize_rate, opts.per_edge)
+    marg = _final_margins(run, merge, final, opts.per_edge) if margins else []
     tick(total)
     return GainsResult(
         steps=tuple(run.steps),

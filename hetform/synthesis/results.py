@@ -11,6 +11,22 @@ from hetform.dynamics import (
 
 
 @dataclass(frozen=True)
+class GainsOptions:
+    """What a caller asks of gain synthesis beyond the spec (``hetform gains`` options).
+
+    ``gain_range`` and ``min_rate`` override the spec's ``design:`` section
+    (:attr:`hetform.core.model.Formation.design_targets`) when given; ``maximize_rate`` chooses
+    the free gains for the largest final decay rate, per step group or, with ``per_edge``,
+    per edge.  One value, passed from the command line to :func:`synthesize` unchanged.
+    """
+
+    gain_range: tuple[float, float] | None = None
+    min_rate: float | None = None
+    maximize_rate: bool = False
+    per_edge: bool = False
+
+
+@dataclass(frozen=True)
 class Interval:
     """``low < k < high``; None means no boundary inside the search range on that side."""
 

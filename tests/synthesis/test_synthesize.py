@@ -40,7 +40,7 @@ from hetform.core.model import make_formation
 from hetform.dynamics import jacobian, reduced_matrix, stability, velocity
 from hetform.geometry.shape import max_error, realize
 from hetform.geometry.structure import merge_order
-from hetform.synthesis import Interval, synthesize
+from hetform.synthesis import GainsOptions, Interval, synthesize
 from tests.catalogue import six_agents
 
 I2 = np.eye(2)
@@ -140,10 +140,11 @@ def _verdict(f, p, gains, rel=1e-9):
     return None
 
 
-def _run(f, p=None, **kw):
+def _run(f, p=None, *, gain_range=None, maximize_rate=False, **kw):
     p = f.sketch() if p is None else p
     kw.setdefault("margins", False)
-    return synthesize(f, p, merge_order(f), **kw)
+    options = GainsOptions(gain_range=gain_range, maximize_rate=maximize_rate)
+    return synthesize(f, p, merge_order(f), options, **kw)
 
 
 def _step_systems(f, p, res):
