@@ -36,6 +36,7 @@ from hetform.cli.common import (
     err,
     progress,
     read_stdin,
+    require_file,
     valid_formation,
     write_output,
 )
@@ -237,9 +238,7 @@ def gains(
     if gain_range is not None and not (0 < gain_range[0] < gain_range[1]):
         err("--gain-range needs 0 < LO < HI")
         raise typer.Exit(EXIT_USAGE)
-    if not spec.is_file():
-        err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
-        raise typer.Exit(EXIT_USAGE)
+    require_file(spec)
     prog, cb = progress("gains")
     try:
         with prog:
@@ -335,16 +334,15 @@ def draw(
     """Draw the formation: agents by sensing, edges as labelled arrows, leaders, merge steps."""
     try:
         output_format(out)
-        loaded = load_spec(spec) if spec.is_file() else None
     except ValueError as exc:
         err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
+    require_file(spec)
+    try:
+        loaded = load_spec(spec)
     except OSError as exc:
         err(f"{spec}: cannot read: {exc.strerror or exc}")
         raise typer.Exit(EXIT_USAGE) from None
-    if loaded is None:
-        err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
-        raise typer.Exit(EXIT_USAGE)
     if loaded.formation is None or not loaded.ok:
         print_findings(console(), str(spec), loaded.findings)
         raise typer.Exit(EXIT_FINDINGS)

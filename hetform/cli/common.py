@@ -117,15 +117,20 @@ def write_output(text: str, output: Path | None) -> None:
         raise typer.Exit(EXIT_USAGE) from None
 
 
+def require_file(spec: Path) -> None:
+    """Exit 2 naming ``spec`` unless it is an existing regular file."""
+    if not spec.is_file():
+        err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
+        raise typer.Exit(EXIT_USAGE)
+
+
 def valid_formation(spec: Path):  # type: ignore[no-untyped-def]
     """Load a spec for ``simulate``, ``equilibria`` or ``robustness``, or exit 2 naming the file
     (and line:col of each finding, on stderr)."""
     from hetform.io.spec import load_spec
     from hetform.render.text import print_findings
 
-    if not spec.is_file():
-        err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
-        raise typer.Exit(EXIT_USAGE)
+    require_file(spec)
     try:
         loaded = load_spec(spec)
     except OSError as exc:

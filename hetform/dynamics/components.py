@@ -24,8 +24,9 @@ def digraph_components(
     each one's successor components.  O(n + m) (scipy's ``connected_components``).
 
     The one strongly-connected-component code besides the incremental
-    :class:`hetform.synthesis.components.ComponentTracker` (which keeps them as agents join,
-    and is tested against this one).
+    :class:`hetform.synthesis.components.ComponentTracker` (which keeps them as agents join);
+    both are tested against networkx and against each other at every merge step
+    (``tests/synthesis/test_synthesize.py``).
     """
     import scipy.sparse.csgraph
 

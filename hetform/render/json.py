@@ -43,8 +43,9 @@ def _num(x: float | None) -> float | None:
     return x if np.isfinite(x) else None
 
 
-def _iv(iv: Interval | None) -> dict[str, float | None] | None:
-    return None if iv is None else {"low": _num(iv.low), "high": _num(iv.high)}
+def _iv(iv: Interval | None) -> dict[str, object] | None:
+    """An interval's document, or None."""
+    return None if iv is None else document(iv)
 
 
 def _complex(z: complex) -> dict[str, float]:
@@ -211,7 +212,7 @@ def _stability_document(x: Stability, formation: Formation | None = None) -> dic
 
 @document.register(Interval)
 def _interval_document(x: Interval, formation: Formation | None = None) -> dict[str, object]:
-    return {"low": x.low, "high": x.high}
+    return {"low": _num(x.low), "high": _num(x.high)}
 
 
 @document.register(PaperCondition)

@@ -1309,6 +1309,7 @@ def test_incremental_components_and_fast_blocks_match_the_generic_path(n, seed):
 
     from hetform.analyses.generate import grow
     from hetform.dynamics import edge_blocks
+    from hetform.dynamics.components import digraph_components
     from hetform.geometry.structure import merge_order
     from hetform.synthesis.components import ComponentTracker as _Structure
     from hetform.synthesis.system import StepSystem as _System
@@ -1327,6 +1328,14 @@ def test_incremental_components_and_fast_blocks_match_the_generic_path(n, seed):
         g.add_edges_from((e.tail, e.head) for e in f.edges if e.tail in placed and e.head in placed)
         expect = {frozenset(c) for c in nx.strongly_connected_components(g)}
         assert set(st.key.values()) == expect
+        # the batch SCC code of dynamics, on the same sub-digraph
+        loc = {a: i for i, a in enumerate(placed)}
+        among = [e for e in f.edges if e.tail in loc and e.head in loc]
+        comps, succ = digraph_components(
+            len(placed), [loc[e.tail] for e in among], [loc[e.head] for e in among]
+        )
+        assert {frozenset(placed[i] for i in c) for c in comps} == expect
+        assert sum(1 for s in succ if not s) == len(st.sinks)
         free = {k: 1.0 for k in step.edges}
         fixed = {k: 1.0 for k in st.active if k not in free}
         dirty = frozenset(step.agents)
