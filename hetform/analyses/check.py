@@ -9,7 +9,7 @@ of one file (schema in docs/spec.md, "Output").
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,7 +27,13 @@ from hetform.geometry.rigidity import (
     rigidity_matrix,
     sparse_singular_values,
 )
-from hetform.geometry.shape import LSQ_STARTS, ShapeResult, flexes_finitely, realize
+from hetform.geometry.shape import (
+    LSQ_STARTS,
+    MAX_REALIZATIONS,
+    ShapeResult,
+    flexes_finitely,
+    realize,
+)
 from hetform.geometry.structure import MergeResult, Persistence, merge_order, persistence
 from hetform.io.spec import load_spec, load_spec_text
 from hetform.synthesis import GainsOptions, GainsResult, StepStability, certify_steps, synthesize
@@ -176,13 +182,12 @@ def check_formation(
     """
     findings: list[Finding] = []
     gen = generic_rigidity(formation)
-    # A formation that is not rigid has a continuum of realizations: one least-squares
-    # start (from the sketch) gives the one the designer drew; more would say nothing.
-    shape = realize(formation, lsq_starts=LSQ_STARTS if gen.rigid else 1)
+    shape = target_shape(formation, gen)
     findings.extend(f for f in shape.findings if gen.rigid or f.rule != "shape-method")
     inf = None
     if shape.positions is not None:
-        inf = _infinitesimal(formation, gen, shape, rank_tol, findings)
+        inf, unchecked = rank_at_shape(formation, gen, shape.positions, shape.order, rank_tol)
+        findings.extend(unchecked)
     findings.extend(_rigidity_findings(formation, gen, inf, shape.positions, shape.order))
     flex = None
     if (
@@ -297,46 +302,61 @@ def _stabilizability(
     )
 
 
-def _infinitesimal(
+def target_shape(
+    formation: Formation, gen: GenericRigidity, *, max_realizations: int = MAX_REALIZATIONS
+) -> ShapeResult:
+    """The realizations ``check`` analyses, and the target shape it selects among them.
+
+    The one rule ``check`` and ``robustness`` share: a formation that is not generically
+    rigid has a continuum of realizations, so one least-squares start (from the sketch)
+    gives the one the designer drew -- more would say nothing; a rigid one gets
+    :data:`hetform.geometry.shape.LSQ_STARTS` starts besides the enumeration.
+    """
+    return realize(
+        formation, lsq_starts=LSQ_STARTS if gen.rigid else 1, max_realizations=max_realizations
+    )
+
+
+def rank_at_shape(
     formation: Formation,
     gen: GenericRigidity,
-    shape: ShapeResult,
-    rank_tol: float,
-    findings: list[Finding],
-) -> InfinitesimalRigidity | None:
+    positions: np.ndarray,
+    order: Sequence[int] | None,
+    rank_tol: float = RANK_TOL,
+) -> tuple[InfinitesimalRigidity | None, list[Finding]]:
     """Rank at the target shape: dense SVD when small, else by the construction order.
 
-    Without a construction order above the dense limit the rank is not
-    computed (a warning says so): None.
+    Up to :data:`DENSE_RANK_AGENTS` agents the dense SVD; above it the construction
+    ``order`` when it covers every agent (:func:`hetform.geometry.rigidity.construction_rank`);
+    else the dense SVD again up to :data:`hetform.geometry.rigidity.MAX_DENSE_AGENTS`
+    agents.  Beyond that the rank is not computed: ``(None, [warning])`` says so.
     """
-    assert shape.positions is not None
     n = formation.n
     if n <= DENSE_RANK_AGENTS:
-        return infinitesimal_rigidity(formation, shape.positions, rank_tol=rank_tol, generic=gen)
-    if shape.order and len(shape.order) == n:
-        return infinitesimal_rigidity(
+        return infinitesimal_rigidity(formation, positions, rank_tol=rank_tol, generic=gen), []
+    if order and len(order) == n:
+        inf = infinitesimal_rigidity(
             formation,
-            shape.positions,
+            positions,
             rank_tol=rank_tol,
             method="construction",
-            order=shape.order,
+            order=order,
             generic=gen,
         )
+        return inf, []
     if n <= MAX_DENSE_AGENTS:
         return infinitesimal_rigidity(
-            formation, shape.positions, rank_tol=rank_tol, method="svd", generic=gen
-        )
-    findings.append(
-        Finding(
-            "rigidity-shape-unchecked",
-            "warning",
-            f"the rank of the rigidity matrix at the target shape was not computed: {n} agents "
-            f"is above the dense limit of {MAX_DENSE_AGENTS} and the formation has no "
-            "construction order (each agent joining with two constraints); only generic "
-            "rigidity was checked, so a degenerate target shape would go unnoticed",
-        )
+            formation, positions, rank_tol=rank_tol, method="svd", generic=gen
+        ), []
+    unchecked = Finding(
+        "rigidity-shape-unchecked",
+        "warning",
+        f"the rank of the rigidity matrix at the target shape was not computed: {n} agents "
+        f"is above the dense limit of {MAX_DENSE_AGENTS} and the formation has no "
+        "construction order (each agent joining with two constraints); only generic "
+        "rigidity was checked, so a degenerate target shape would go unnoticed",
     )
-    return None
+    return None, [unchecked]
 
 
 def _gains_at(

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hetform.analyses.check import rank_at_shape, target_shape
 from hetform.core.errors import HetformError
 from hetform.core.model import (
     BEARING,
@@ -55,15 +56,8 @@ from hetform.core.model import (
 from hetform.core.threads import one_blas_thread
 from hetform.dynamics import stability
 from hetform.geometry.pebble import generic_rigidity
-from hetform.geometry.rigidity import RANK_TOL, infinitesimal_rigidity
-from hetform.geometry.shape import (
-    CONSTRAINT_TOL,
-    LSQ_STARTS,
-    MAX_REALIZATIONS,
-    deviation,
-    max_error,
-    realize,
-)
+from hetform.geometry.rigidity import RANK_TOL
+from hetform.geometry.shape import CONSTRAINT_TOL, MAX_REALIZATIONS, deviation, max_error
 from hetform.geometry.structure import MergeResult, merge_order, persistence
 from hetform.synthesis import certify_steps, synthesize
 
@@ -351,7 +345,7 @@ def baseline(formation: Formation) -> Baseline:
         No realization, or no gains given and none can be synthesized.
     """
     gen = generic_rigidity(formation)
-    shape = realize(formation, lsq_starts=LSQ_STARTS if gen.rigid else 1)
+    shape = target_shape(formation, gen)
     if shape.positions is None:
         raise RobustnessError(
             f"{formation.path}: no shape satisfies the spec's constraints, so there is no target "
@@ -389,9 +383,10 @@ def evaluate(
 ) -> Assignment:
     """Verdicts of one assignment (the spec itself when ``switched`` is empty).
 
-    Uses the functions and tolerances of :func:`hetform.analyses.check.check_formation`
-    (generic rigidity, realization, rank at the shape, persistence, stability
-    at the spec's gains); stability is skipped when the switched formation is
+    Uses the steps and tolerances of :func:`hetform.analyses.check.check_formation`
+    (generic rigidity, :func:`~hetform.analyses.check.target_shape`,
+    :func:`~hetform.analyses.check.rank_at_shape`, persistence, stability at the spec's
+    gains); stability is skipped when the switched formation is
     not generically rigid, as ``check`` does.
     """
     f0 = base.formation
@@ -436,9 +431,7 @@ def evaluate(
             safe=False,
             reasons=tuple(reasons),
         )
-    shape = realize(
-        f, lsq_starts=LSQ_STARTS, max_realizations=MAX_REALIZATIONS if not sw else max_realizations
-    )
+    shape = target_shape(f, gen, max_realizations=MAX_REALIZATIONS if not sw else max_realizations)
     pos, source, dev = _checked_target(f, shape, base.target, sw)
     if pos is None:
         reasons.insert(0, "no realization of the switched constraints near the target")
@@ -457,10 +450,12 @@ def evaluate(
             safe=False,
             reasons=tuple(reasons),
         )
-    inf = infinitesimal_rigidity(f, pos, rank_tol=RANK_TOL, generic=gen)
+    inf, unchecked = rank_at_shape(f, gen, pos, shape.order)
     st = stability(f, pos, list(base.gains), n_modes=0)  # modes only describe; not needed
-    rigid = bool(gen.rigid and inf.rigid)
-    if not inf.rigid:
+    rigid = bool(gen.rigid and inf is not None and inf.rigid)
+    if inf is None:
+        reasons.insert(0, unchecked[0].message)
+    elif not inf.rigid:
         reasons.insert(0, f"degenerate at the target shape: rank {inf.rank} of {inf.required_rank}")
     if per.persistent is not True:
         reasons.insert(
@@ -471,7 +466,7 @@ def evaluate(
     safe = bool(rigid and per.persistent is True and st.certified)
     return Assignment(
         **common,  # type: ignore[arg-type]
-        rank=inf.rank,
+        rank=None if inf is None else inf.rank,
         rigid=rigid,
         realizations=shape.count,
         realizations_capped=bool(shape.capped),

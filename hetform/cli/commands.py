@@ -6,7 +6,6 @@ error (bad option, missing file, nothing matched), 3 internal error.
 
 from __future__ import annotations
 
-import io
 import os
 import sys
 from dataclasses import replace
@@ -20,7 +19,6 @@ from hetform import __version__
 from hetform.analyses.batch import check_sources, gather_sources
 from hetform.analyses.check import (
     STATUS_CERTIFIED,
-    FileReport,
     gains_path,
 )
 from hetform.analyses.config import ConfigError, find_config, load_config
@@ -34,6 +32,7 @@ from hetform.cli.common import (
     dynamics_spec,
     emit,
     err,
+    picture_path,
     progress,
     read_stdin,
     require_file,
@@ -41,7 +40,6 @@ from hetform.cli.common import (
     write_output,
 )
 from hetform.core.errors import HetformError, UsageError
-from hetform.io.spec import load_spec
 from hetform.io.writespec import formation_yaml, write_spec, write_text_atomic
 from hetform.render.ci import (
     ALL_RULES,
@@ -52,7 +50,7 @@ from hetform.render.ci import (
     render_sarif,
     render_schema,
 )
-from hetform.render.draw import LABELS_MAX_AGENTS, draw_spec_formation, output_format
+from hetform.render.draw import LABELS_MAX_AGENTS, draw_spec_formation
 from hetform.render.json import (
     equilibria_json,
     render_gains_json,
@@ -63,7 +61,6 @@ from hetform.render.json import (
 )
 from hetform.render.text import (
     gains_markdown,
-    print_findings,
     render_gains_text,
     render_text,
 )
@@ -103,13 +100,6 @@ class CheckFormat(str, Enum):
     github = "github"
     sarif = "sarif"
     junit = "junit"
-
-
-def _plain_text(reports: list[FileReport], details: bool) -> str:
-    buf = io.StringIO()
-    con = Console(file=buf, highlight=False, soft_wrap=True, width=100, color_system=None)
-    render_text(reports, con, details=details)
-    return buf.getvalue()
 
 
 @app.command()
@@ -177,20 +167,17 @@ def check(
             highlight=False,
             markup=False,
         )
-    if fmt is CheckFormat.json:
-        text = render_json(reports)
-    elif fmt is CheckFormat.github:
-        text = render_github(reports)
-    elif fmt is CheckFormat.sarif:
-        text = render_sarif(reports)
-    elif fmt is CheckFormat.junit:
-        text = render_junit(reports, strict=strict)
-    elif output is not None:
-        text = _plain_text(reports, not brief)
-    else:
-        text = ""
-        render_text(reports, console(), details=not brief)
-    write_output(text, output)
+    text = {
+        CheckFormat.json: render_json,
+        CheckFormat.github: render_github,
+        CheckFormat.sarif: render_sarif,
+        CheckFormat.junit: lambda r: render_junit(r, strict=strict),
+    }.get(fmt)
+    emit(
+        text(reports) if text else None,
+        output,
+        lambda con: render_text(reports, con, details=not brief),
+    )
     bad = any(failing(r, strict=strict) for r in reports)
     raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
 
@@ -332,21 +319,8 @@ def draw(
     ),
 ) -> None:
     """Draw the formation: agents by sensing, edges as labelled arrows, leaders, merge steps."""
-    try:
-        output_format(out)
-    except ValueError as exc:
-        err(str(exc))
-        raise typer.Exit(EXIT_USAGE) from None
-    require_file(spec)
-    try:
-        loaded = load_spec(spec)
-    except OSError as exc:
-        err(f"{spec}: cannot read: {exc.strerror or exc}")
-        raise typer.Exit(EXIT_USAGE) from None
-    if loaded.formation is None or not loaded.ok:
-        print_findings(console(), str(spec), loaded.findings)
-        raise typer.Exit(EXIT_FINDINGS)
-    f = loaded.formation
+    picture_path(out)
+    f = valid_formation(spec, subject=True)
     try:
         info, source = draw_spec_formation(f, out, title=title, labels=labels)
     except OSError as exc:
@@ -424,102 +398,114 @@ def simulate(
     ),
 ) -> None:
     """Integrate the nonlinear closed loop; classify each run; --sweep estimates the basin."""
-    from hetform.core.errors import SpecError
-    from hetform.nonlinear import simulate as _sim
-    from hetform.render import text as _report
-    from hetform.render.draw import plot_basin, plot_trajectories
-
     if plot is not None:
-        try:
-            output_format(plot)
-        except ValueError as exc:
-            err(str(exc))
-            raise typer.Exit(EXIT_USAGE) from None
+        picture_path(plot)
     f, shape = dynamics_spec(spec)
-    target = shape.positions
-    base = None
+    base = _start_positions(f, spec, initial, start)
+    sigma = perturb if perturb is not None else (0.05 if base is None else 0.0)
+    n_runs = runs if runs is not None else (20 if base is None else 1)
+    options = dict(runs=n_runs, seed=seed, t_end=t_end, tol=tol)
+    to = (spec, fmt, output, plot)
+    if sweep_list is not None:
+        _sweep(f, shape, _sweep_sigmas(sweep_list), options, to)
+    _simulate_runs(f, shape, base, sigma, options, to)
+
+
+def _start_positions(f, spec: Path, initial: Path | None, start: StartFrom):  # type: ignore[no-untyped-def]
+    """The positions the runs start from before perturbation: ``--initial``, the sketch
+    (``--from sketch``) or None (the target); exit 2 on an unreadable or invalid file."""
+    from hetform.core.errors import SpecError
+    from hetform.nonlinear.simulate import load_initial
+
     if initial is not None:
         try:
-            base = _sim.load_initial(str(initial), initial.read_text(encoding="utf-8-sig"), f)
+            return load_initial(str(initial), initial.read_text(encoding="utf-8-sig"), f)
         except (OSError, UnicodeDecodeError) as exc:
             err(f"{initial}: cannot read: {getattr(exc, 'strerror', None) or exc}")
             raise typer.Exit(EXIT_USAGE) from None
         except SpecError as exc:
             err(str(exc))
             raise typer.Exit(EXIT_USAGE) from None
-    elif start is StartFrom.sketch:
+    if start is StartFrom.sketch:
         base = f.sketch()
         if base is None:
             err(f"{spec}: --from sketch needs a position for every agent in the spec")
             raise typer.Exit(EXIT_USAGE)
-    sigma = perturb if perturb is not None else (0.05 if base is None else 0.0)
-    n_runs = runs if runs is not None else (20 if base is None else 1)
-    if sweep_list is not None:
-        try:
-            sigmas = (
-                list(_sim.DEFAULT_SIGMAS)
-                if sweep_list.strip() == "auto"
-                else [float(x) for x in sweep_list.split(",") if x.strip()]
-            )
-            if not sigmas or any(not (s >= 0) for s in sigmas):
-                raise ValueError
-        except ValueError:
-            err(
-                f"--sweep {sweep_list!r}: write comma-separated non-negative numbers, e.g. "
-                "--sweep 0.05,0.1,0.2, or --sweep auto"
-            )
-            raise typer.Exit(EXIT_USAGE) from None
-        prog, cb = progress("sweep")
-        with prog:
-            sw = _sim.sweep(
-                f,
-                sigmas,
-                runs=n_runs,
-                seed=seed,
-                target=target,
-                shape=shape,
-                progress=cb,
-                t_end=t_end,
-                tol=tol,
-            )
-        emit(
-            sweep_json(sw, f) if fmt is Format.json else None,
-            output,
-            lambda con: _report.render_sweep_text(str(spec), sw, con),
+        return base
+    return None
+
+
+def _sweep_sigmas(sweep_list: str) -> list[float]:
+    """``--sweep``'s SIGMAs (``auto``: the default list), or exit 2 saying what to write."""
+    from hetform.nonlinear.simulate import DEFAULT_SIGMAS
+
+    try:
+        sigmas = (
+            list(DEFAULT_SIGMAS)
+            if sweep_list.strip() == "auto"
+            else [float(x) for x in sweep_list.split(",") if x.strip()]
         )
-        if plot is not None:
-            plot_basin(sw.sigmas, sw.fractions, plot, title=f"{f.name}: basin estimate")
-        certain = sw.largest_certain is not None and sw.largest_certain >= max(sigmas)
-        raise typer.Exit(EXIT_OK if certain else EXIT_FINDINGS)
+        if not sigmas or any(not (s >= 0) for s in sigmas):
+            raise ValueError
+    except ValueError:
+        err(
+            f"--sweep {sweep_list!r}: write comma-separated non-negative numbers, e.g. "
+            "--sweep 0.05,0.1,0.2, or --sweep auto"
+        )
+        raise typer.Exit(EXIT_USAGE) from None
+    return sigmas
+
+
+def _sweep(f, shape, sigmas: list[float], options: dict, to: tuple) -> None:  # type: ignore[no-untyped-def]
+    """``simulate --sweep``: the basin estimate, its report and plot; exit 0 when every run up
+    to the largest SIGMA is desired, else 1."""
+    from hetform.nonlinear.simulate import sweep
+    from hetform.render.draw import plot_basin
+    from hetform.render.text import render_sweep_text
+
+    spec, fmt, output, plot = to
+    prog, cb = progress("sweep")
+    with prog:
+        sw = sweep(f, sigmas, target=shape.positions, shape=shape, progress=cb, **options)
+    emit(
+        sweep_json(sw, f) if fmt is Format.json else None,
+        output,
+        lambda con: render_sweep_text(str(spec), sw, con),
+    )
+    if plot is not None:
+        plot_basin(sw.sigmas, sw.fractions, plot, title=f"{f.name}: basin estimate")
+    certain = sw.largest_certain is not None and sw.largest_certain >= max(sigmas)
+    raise typer.Exit(EXIT_OK if certain else EXIT_FINDINGS)
+
+
+def _simulate_runs(f, shape, base, sigma: float, options: dict, to: tuple) -> None:  # type: ignore[no-untyped-def]
+    """``simulate``: the runs from ``base`` (None: the target) perturbed by ``sigma``, their
+    report and plot; exit 0 when every run is desired, else 1."""
+    from hetform.nonlinear.simulate import perturbed_starts, simulate
+    from hetform.render.draw import plot_trajectories
+    from hetform.render.text import render_simulate_text
+
+    spec, fmt, output, plot = to
+    target = shape.positions
     assert target is not None
-    X0 = _sim.perturbed_starts(target if base is None else base, sigma, n_runs, seed)
+    opts = dict(options)
+    X0 = perturbed_starts(target if base is None else base, sigma, opts.pop("runs"), opts["seed"])
     prog, cb = progress("simulate")
     with prog:
-        res = _sim.simulate(
-            f,
-            X0,
-            target=target,
-            shape=shape,
-            sigma=sigma,
-            seed=seed,
-            record=10 if plot is not None else 0,
-            progress=cb,
-            t_end=t_end,
-            tol=tol,
-        )
+        res = simulate(
+            f, X0, target=target, shape=shape, sigma=sigma,
+            record=10 if plot is not None else 0, progress=cb, **opts,
+        )  # fmt: skip
     emit(
         simulate_json(res, f) if fmt is Format.json else None,
         output,
-        lambda con: _report.render_simulate_text(str(spec), res, f, con),
+        lambda con: render_simulate_text(str(spec), res, f, con),
     )
     if plot is not None:
         plot_trajectories(
-            f,
-            target,
-            list(res.trajectories),
-            plot,
+            f, target, list(res.trajectories), plot,
             title=f"{f.name}: {len(res.trajectories)} run(s)",
-        )
+        )  # fmt: skip
     ok = all(r.outcome == "desired" for r in res.runs)
     raise typer.Exit(EXIT_OK if ok else EXIT_FINDINGS)
 
@@ -623,18 +609,8 @@ def robustness(
     except RobustnessError as exc:
         err(str(exc))
         raise typer.Exit(EXIT_FINDINGS) from None
-    if fmt is RobustFormat.json:
-        text = robustness_json(res)
-    elif fmt is RobustFormat.markdown:
-        text = robustness_markdown(res)
-    elif output is not None:
-        buf = io.StringIO()
-        render_robustness_text(res, Console(file=buf, width=100, color_system=None))
-        text = buf.getvalue()
-    else:
-        text = ""
-        render_robustness_text(res, console())
-    write_output(text, output)
+    text = {RobustFormat.json: robustness_json, RobustFormat.markdown: robustness_markdown}.get(fmt)
+    emit(text(res) if text else None, output, lambda con: render_robustness_text(res, con))
     bad = require_safe and not (res.identity.safe and res.all_single_safe)
     raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
 

@@ -124,9 +124,15 @@ def require_file(spec: Path) -> None:
         raise typer.Exit(EXIT_USAGE)
 
 
-def valid_formation(spec: Path):  # type: ignore[no-untyped-def]
-    """Load a spec for ``simulate``, ``equilibria`` or ``robustness``, or exit 2 naming the file
-    (and line:col of each finding, on stderr)."""
+def valid_formation(spec: Path, *, subject: bool = False):  # type: ignore[no-untyped-def]
+    """Load a spec, or exit naming the file (and line:col of each finding).
+
+    The one place an invalid spec is handled, with two documented outcomes: for the commands
+    whose *subject* is the spec (``draw``; ``check`` and ``gains`` report findings in their
+    own report), its findings are the result -- on stdout, exit 1; for the commands that take
+    it as the *input* of a dynamic analysis (``simulate``, ``equilibria``, ``robustness``,
+    ``subject=False``) an invalid spec is bad input -- findings on stderr, exit 2.
+    """
     from hetform.io.spec import load_spec
     from hetform.render.text import print_findings
 
@@ -137,6 +143,18 @@ def valid_formation(spec: Path):  # type: ignore[no-untyped-def]
         err(f"{spec}: cannot read: {exc.strerror or exc}")
         raise typer.Exit(EXIT_USAGE) from None
     if loaded.formation is None or not loaded.ok:
-        print_findings(Console(stderr=True, soft_wrap=True), str(spec), loaded.findings)
-        raise typer.Exit(EXIT_USAGE)
+        stream = console() if subject else Console(stderr=True, soft_wrap=True)
+        print_findings(stream, str(spec), loaded.findings)
+        raise typer.Exit(EXIT_FINDINGS if subject else EXIT_USAGE)
     return loaded.formation
+
+
+def picture_path(path: Path) -> None:
+    """Exit 2 unless ``path`` has a picture suffix matplotlib writes (.png, .svg, .pdf)."""
+    from hetform.render.draw import output_format
+
+    try:
+        output_format(path)
+    except ValueError as exc:
+        err(str(exc))
+        raise typer.Exit(EXIT_USAGE) from None

@@ -359,10 +359,22 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
     f = rep.formation
     if f is None:
         return d
-    ids = f.ids
-    gen, inf, per, shp, mer = rep.generic, rep.infinitesimal, rep.persistence, rep.shape, rep.merge
-    assert gen is not None and per is not None and shp is not None and mer is not None
-    d["rigidity"] = {
+    d["rigidity"] = _rigidity_section(rep, f)
+    d["persistence"] = _persistence_section(rep, f)
+    d["realization"] = _realization_section(rep, f)
+    d["merge"] = _merge_section(rep, f)
+    if rep.stabilizability is not None:
+        d["stability"] = _stabilizability_section(rep, f)
+    if rep.stability is not None:
+        d["stability"] = _stability_section(rep, f)
+    return d
+
+
+def _rigidity_section(rep: FileReport, f: Formation) -> dict[str, object]:
+    """``rigidity``: generic and infinitesimal verdicts, ranks, singular values, motions."""
+    gen, inf = rep.generic, rep.infinitesimal
+    assert gen is not None
+    return {
         "class": f.formation_class,
         "generically_rigid": bool(gen.rigid),
         # not generically rigid -> infinitesimally rigid nowhere (the generic rank is the
@@ -386,7 +398,13 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
         "singular_value_method": None if inf is None else inf.singular_value_method,
         "motions": [] if inf is None else [m.description for m in inf.motions],
     }
-    d["persistence"] = {
+
+
+def _persistence_section(rep: FileReport, f: Formation) -> dict[str, object]:
+    """``persistence``: constraint consistency, out-degrees, DOFs, leaders."""
+    per, ids = rep.persistence, f.ids
+    assert per is not None
+    return {
         "constraint_consistent": per.constraint_consistent,
         "persistent": per.persistent,
         "out_degree": {ids[i]: int(v) for i, v in enumerate(per.out_degree)},
@@ -396,8 +414,14 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
         "leaders": [ids[i] for i in per.leaders],
         "reason": per.reason,
     }
+
+
+def _realization_section(rep: FileReport, f: Formation) -> dict[str, object]:
+    """``realization``: how many shapes satisfy the constraints, the one selected."""
+    shp, ids = rep.shape, f.ids
+    assert shp is not None
     pos = shp.positions
-    d["realization"] = {
+    return {
         "count": int(shp.count),
         "continuum": rep.continuum,
         "capped": bool(shp.capped),
@@ -410,7 +434,13 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
         "sketch_deviation": _num(shp.sketch_deviation),
         "ambiguous": bool(shp.ambiguous),
     }
-    d["merge"] = {
+
+
+def _merge_section(rep: FileReport, f: Formation) -> dict[str, object]:
+    """``merge``: the merge order (given or derived) and each step's rigidity."""
+    mer, ids = rep.merge, f.ids
+    assert mer is not None
+    return {
         "derived": bool(mer.derived),
         "valid": bool(mer.valid),
         "steps": [
@@ -427,57 +457,64 @@ def file_report_dict(rep: FileReport) -> dict[str, object]:
             for s in mer.steps
         ],
     }
-    if rep.stabilizability is not None:
-        sz = rep.stabilizability
-        d["stability"] = {
-            "evaluated": False,
-            "reason": sz.reason,
-            "stabilizable": sz.stabilizable,
-            "search_range": None if sz.search_range is None else list(sz.search_range),
-            "steps": [
-                {
-                    "agents": [ids[a] for a in agents],
-                    "case": case,
-                    "stabilizable": ok,
-                    "exact_min_gain": _num(kstar) if kstar is not None else None,
-                }
-                for agents, case, ok, kstar in sz.steps
-            ],
-        }
-    if rep.stability is not None:
-        st = rep.stability
-        d["stability"] = {
-            "evaluated": True,
-            "certified": bool(st.certified and all(s.certified for s in rep.step_stability)),
-            "final_certified": bool(st.certified),
-            "spectral_abscissa": _num(st.spectral_abscissa),
-            "rate": _num(st.rate),
-            "certificate": None
-            if st.certificate is None
-            else {
-                "min_eig_P": _num(st.certificate.min_eig_P),
-                "max_eig_lyapunov": _num(st.certificate.max_eig_lyap),
-                "margin": _num(st.certificate.margin),
-            },
-            "steps": [
-                {
-                    "agents": [ids[a] for a in s.agents],
-                    "case": s.case,
-                    "spectral_abscissa": _num(s.spectral_abscissa),
-                    "certified": bool(s.certified),
-                }
-                for s in rep.step_stability
-            ],
-            "realizations": [
-                {
-                    "index": k,
-                    "spectral_abscissa": _num(s.spectral_abscissa),
-                    "stable": bool(s.stable),
-                }
-                for k, s in enumerate(rep.realization_stability)
-            ],
-        }
-    return d
+
+
+def _stabilizability_section(rep: FileReport, f: Formation) -> dict[str, object]:
+    """``stability`` of a spec without gains: can each step be stabilized at all?"""
+    sz, ids = rep.stabilizability, f.ids
+    assert sz is not None
+    return {
+        "evaluated": False,
+        "reason": sz.reason,
+        "stabilizable": sz.stabilizable,
+        "search_range": None if sz.search_range is None else list(sz.search_range),
+        "steps": [
+            {
+                "agents": [ids[a] for a in agents],
+                "case": case,
+                "stabilizable": ok,
+                "exact_min_gain": _num(kstar) if kstar is not None else None,
+            }
+            for agents, case, ok, kstar in sz.steps
+        ],
+    }
+
+
+def _stability_section(rep: FileReport, f: Formation) -> dict[str, object]:
+    """``stability`` at the spec's gains: final and per-step verdicts, certificate."""
+    st, ids = rep.stability, f.ids
+    assert st is not None
+    return {
+        "evaluated": True,
+        "certified": bool(st.certified and all(s.certified for s in rep.step_stability)),
+        "final_certified": bool(st.certified),
+        "spectral_abscissa": _num(st.spectral_abscissa),
+        "rate": _num(st.rate),
+        "certificate": None
+        if st.certificate is None
+        else {
+            "min_eig_P": _num(st.certificate.min_eig_P),
+            "max_eig_lyapunov": _num(st.certificate.max_eig_lyap),
+            "margin": _num(st.certificate.margin),
+        },
+        "steps": [
+            {
+                "agents": [ids[a] for a in s.agents],
+                "case": s.case,
+                "spectral_abscissa": _num(s.spectral_abscissa),
+                "certified": bool(s.certified),
+            }
+            for s in rep.step_stability
+        ],
+        "realizations": [
+            {
+                "index": k,
+                "spectral_abscissa": _num(s.spectral_abscissa),
+                "stable": bool(s.stable),
+            }
+            for k, s in enumerate(rep.realization_stability)
+        ],
+    }
 
 
 @document.register(GainsReport)
