@@ -205,7 +205,7 @@ def lyapunov_certificate(
     -----
     ``scipy.linalg.solve_continuous_lyapunov(a, q)`` solves ``a X + X a^H = q``;
     it is called with ``a = A_s^T`` and ``q = -Q`` to get ``A_s^T X + X A_s = -Q``
-    (tests/dynamics/test_dynamics.py checks this convention on a non-normal matrix).
+    (tests/dynamics/test_certificates.py checks this convention on a non-normal matrix).
     Bartels-Stewart: O(k^3).  The solver's answer is never trusted: see
     :func:`check_certificate`.
 

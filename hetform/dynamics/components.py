@@ -26,7 +26,7 @@ def digraph_components(
     The one strongly-connected-component code besides the incremental
     :class:`hetform.synthesis.components.ComponentTracker` (which keeps them as agents join);
     both are tested against networkx and against each other at every merge step
-    (``tests/synthesis/test_synthesize.py``).
+    (``tests/synthesis/test_components.py``).
     """
     import scipy.sparse.csgraph
 

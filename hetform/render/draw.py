@@ -24,17 +24,15 @@ state (:class:`matplotlib.figure.Figure` on a
 default style whatever the user's matplotlibrc says, and no timestamps in the
 files, so the same input gives the same bytes.  Files are written atomically
 (a temporary file in the same folder, then :func:`os.replace`): a failure
-leaves no partial file.
+leaves no partial file.  That plumbing (formats, sizes, style, saving) is
+:mod:`hetform.render.figure`; its public names are re-exported here.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
-from dataclasses import dataclass
-from pathlib import Path
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -42,16 +40,21 @@ import numpy as np
 from hetform.core.model import BEARING, DISTANCE, HETEROGENEOUS, Formation
 from hetform.geometry.shape import align, realize
 from hetform.geometry.structure import MergeResult, leader_structure, merge_order
-from hetform.io.writespec import write_atomic
+from hetform.render.figure import (  # noqa: F401 -- FORMATS, DPI, MIN_SIDE_PX re-exported
+    DPI,
+    FORMATS,
+    MIN_SIDE_PX,
+    PlotInfo,
+    checked_points,
+    fit_size,
+    new_figure,
+    output_format,
+    reproducible_style,
+    save_figure,
+)
 
-#: Suffix -> matplotlib format name.
-FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
-#: Resolution of the saved figures (pixels per inch); sizes below are in pixels at this dpi.
-DPI = 100
 #: Long side of a formation picture, in pixels.
 FORMATION_LONG_PX = 900
-#: Shortest side of any picture, in pixels (very flat shapes still get room).
-MIN_SIDE_PX = 500
 #: Above this many agents :func:`draw_formation` leaves out the agent, edge and
 #: step labels by default (they would cover the picture).
 LABELS_MAX_AGENTS = 30
@@ -68,111 +71,6 @@ LEADER_COLOURS = {2: "black", 1: "#e08000"}
 PAPER_AGENT_COLOURS = ("blue", "green", "red", "#e6c200", "magenta", "cyan")
 #: Curvature (matplotlib ``arc3`` rad) of the two arrows of a pair of opposite edges.
 OPPOSITE_EDGE_RAD = 0.18
-
-# rc settings that make the output reproducible: fixed SVG id salt, text as paths.
-_RC: dict[str, Any] = {"svg.hashsalt": "hetform", "svg.fonttype": "path", "pdf.fonttype": 42}
-_METADATA: dict[str, dict[str, Any]] = {
-    "png": {"Software": None},
-    "svg": {"Date": None, "Creator": None},
-    "pdf": {"CreationDate": None, "ModDate": None, "Creator": None, "Producer": None},
-}
-
-
-@dataclass(frozen=True)
-class PlotInfo:
-    """What a plotting function wrote.
-
-    Attributes
-    ----------
-    path : str
-        The file written.
-    width_px, height_px : int
-        Figure size in pixels at :data:`DPI` (the PNG's size; an SVG or PDF
-        has ``width_px * 72 / DPI`` points).
-    artists : int
-        Number of data artists drawn in the axes (lines, markers, arrows,
-        patches, texts, collections; not the title, axis labels or legend).
-    """
-
-    path: str
-    width_px: int
-    height_px: int
-    artists: int
-
-
-# ------------------------------------------------------------------ plumbing
-def output_format(path: str | os.PathLike[str]) -> str:
-    """``"png"``, ``"svg"`` or ``"pdf"`` from the suffix of ``path`` (case-insensitive).
-
-    Raises
-    ------
-    ValueError
-        For any other suffix.
-    """
-    suffix = Path(path).suffix.lower()
-    if suffix not in FORMATS:
-        shown = f"'{Path(path).suffix}'" if Path(path).suffix else "no suffix"
-        raise ValueError(f"{os.fspath(path)}: cannot draw to {shown}: write .png, .svg or .pdf")
-    return FORMATS[suffix]
-
-
-@contextmanager
-def _style() -> Iterator[None]:
-    """matplotlib's default style plus :data:`_RC`, restored afterwards."""
-    import matplotlib
-
-    with matplotlib.rc_context():
-        matplotlib.rcdefaults()
-        params: Any = matplotlib.rcParams  # its stub types keys as literals
-        params.update(_RC)
-        yield
-
-
-def _figure(width_px: int, height_px: int) -> Any:
-    """A pyplot-free figure of the given pixel size at :data:`DPI`."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width_px / DPI, height_px / DPI), dpi=DPI)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _data_artists(ax: Any) -> int:
-    return len(ax.lines) + len(ax.patches) + len(ax.texts) + len(ax.collections)
-
-
-def _save(fig: Any, ax: Any, path: str | os.PathLike[str], fmt: str) -> PlotInfo:
-    """Write ``fig`` atomically to ``path`` in format ``fmt``; free the figure."""
-    try:
-        write_atomic(path, lambda fh: fig.savefig(fh, format=fmt, dpi=DPI, metadata=_METADATA[fmt]))
-        w, h = (round(float(v) * DPI) for v in fig.get_size_inches())
-        return PlotInfo(os.fspath(path), int(w), int(h), _data_artists(ax))
-    finally:
-        fig.clear()
-
-
-def _size(points: np.ndarray, long_px: int) -> tuple[int, int, float]:
-    """``(width_px, height_px, pad)`` for an equal-aspect picture of ``points``."""
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    ext = hi - lo
-    span = float(max(ext.max(), 1e-12))
-    w = max(float(ext[0]), 0.25 * span)
-    h = max(float(ext[1]), 0.25 * span)
-    if w >= h:
-        width, height = long_px, max(MIN_SIDE_PX, round(long_px * h / w))
-    else:
-        width, height = max(MIN_SIDE_PX, round(long_px * w / h)), long_px
-    return int(width), int(height), 0.12 * span if span > 1e-12 else 1.0
-
-
-def _check_points(name: str, p: np.ndarray, n: int) -> np.ndarray:
-    a = np.asarray(p, dtype=float)
-    if a.shape != (n, 2):
-        raise ValueError(f"{name} must have shape ({n}, 2), not {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} has non-finite coordinates")
-    return a
 
 
 def _agent_colours(n: int) -> list[Any]:
@@ -287,148 +185,195 @@ def draw_formation(
     """
     fmt = output_format(path)
     n, m = formation.n, formation.m
-    p = _check_points("positions", positions, n)
+    p = checked_points("positions", positions, n)
     if labels is None:
         labels = n <= LABELS_MAX_AGENTS
     dof, structure, role = _roles(formation)
     steps = merge_steps(formation, merge) if merge is not None else None
     if title is None:
         title = f"{formation.name}: {n} agents, {m} edges, {formation.formation_class}, {structure}"
-    width, height, pad = _size(p, FORMATION_LONG_PX)
+    width, height, pad = fit_size(p, FORMATION_LONG_PX)
     ms = float(np.clip(110.0 / math.sqrt(max(n, 1)), 5.0, 18.0))  # disc diameter, points
-    with _style():
-        from matplotlib.lines import Line2D
-        from matplotlib.patches import FancyArrowPatch
-
-        fig = _figure(width, height)
-        ax = fig.add_axes((0.03, 0.1, 0.94, 0.82))
-        ax.set_aspect("equal", adjustable="box")
-        ax.set_axis_off()
-        lo, hi = p.min(axis=0) - pad, p.max(axis=0) + pad
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        pairs = {(e.tail, e.head) for e in formation.edges}
+    with reproducible_style():
+        fig = new_figure(width, height)
+        ax = _formation_axes(fig, p, pad)
         font = 9.0 if n <= 12 else 7.0
-        for i, a in enumerate(formation.agents):
+        _draw_agents(ax, formation, p, dof, ms)
+        _draw_edges(ax, formation, p, dof, ms, font, labels)
+        if labels:
+            _draw_agent_labels(ax, formation, p, steps, ms, font)
+        _formation_legend(ax, formation, dof, role, labels and steps is not None)
+        ax.set_title(title, fontsize=10)
+        return save_figure(fig, ax, path, fmt)
+
+
+def _formation_axes(fig: Any, p: np.ndarray, pad: float) -> Any:
+    """Equal-aspect axes without frame or ticks spanning the positions ``p`` plus ``pad``."""
+    ax = fig.add_axes((0.03, 0.1, 0.94, 0.82))
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_axis_off()
+    lo, hi = p.min(axis=0) - pad, p.max(axis=0) + pad
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    return ax
+
+
+def _draw_agents(
+    ax: Any, formation: Formation, p: np.ndarray, dof: Sequence[int], ms: float
+) -> None:
+    """One disc per agent coloured by its sensing, ringed when it has free DOF."""
+    for i, a in enumerate(formation.agents):
+        ax.plot(
+            [p[i, 0]],
+            [p[i, 1]],
+            ls="none",
+            marker="o",
+            ms=ms,
+            mfc=SENSING_COLOURS[a.sensing],
+            mec="black",
+            mew=0.8,
+            zorder=4,
+            gid=f"agent-{i}",
+        )
+        if dof[i] > 0:
             ax.plot(
                 [p[i, 0]],
                 [p[i, 1]],
                 ls="none",
                 marker="o",
-                ms=ms,
-                mfc=SENSING_COLOURS[a.sensing],
-                mec="black",
-                mew=0.8,
-                zorder=4,
-                gid=f"agent-{i}",
+                ms=ms * 1.55,
+                mfc="none",
+                mec=LEADER_COLOURS[min(dof[i], 2)],
+                mew=2.0,
+                zorder=5,
+                gid=f"leader-{i}",
             )
-            if dof[i] > 0:
-                ax.plot(
-                    [p[i, 0]],
-                    [p[i, 1]],
-                    ls="none",
-                    marker="o",
-                    ms=ms * 1.55,
-                    mfc="none",
-                    mec=LEADER_COLOURS[min(dof[i], 2)],
-                    mew=2.0,
-                    zorder=5,
-                    gid=f"leader-{i}",
-                )
-        for k, e in enumerate(formation.edges):
-            rad = OPPOSITE_EDGE_RAD if (e.head, e.tail) in pairs and e.tail != e.head else 0.0
-            ring = 1.55 if dof[e.head] > 0 else 1.0
-            ax.add_patch(
-                FancyArrowPatch(
-                    tuple(p[e.tail]),
-                    tuple(p[e.head]),
-                    arrowstyle="-|>",
-                    mutation_scale=8 + ms * 0.4,
-                    shrinkA=ms / 2,
-                    shrinkB=ms * ring / 2 + 1,
-                    connectionstyle=f"arc3,rad={rad}",
-                    color=EDGE_COLOURS[e.kind],
-                    lw=1.3 if n <= LABELS_MAX_AGENTS else 0.8,
-                    zorder=2,
-                    gid=f"edge-{k}",
-                )
+
+
+def _draw_edges(
+    ax: Any,
+    formation: Formation,
+    p: np.ndarray,
+    dof: Sequence[int],
+    ms: float,
+    font: float,
+    labels: bool,
+) -> None:
+    """One arrow per edge, tail to head (arcs for opposite pairs), each with its label."""
+    from matplotlib.patches import FancyArrowPatch
+
+    n = formation.n
+    pairs = {(e.tail, e.head) for e in formation.edges}
+    for k, e in enumerate(formation.edges):
+        rad = OPPOSITE_EDGE_RAD if (e.head, e.tail) in pairs and e.tail != e.head else 0.0
+        ring = 1.55 if dof[e.head] > 0 else 1.0
+        ax.add_patch(
+            FancyArrowPatch(
+                tuple(p[e.tail]),
+                tuple(p[e.head]),
+                arrowstyle="-|>",
+                mutation_scale=8 + ms * 0.4,
+                shrinkA=ms / 2,
+                shrinkB=ms * ring / 2 + 1,
+                connectionstyle=f"arc3,rad={rad}",
+                color=EDGE_COLOURS[e.kind],
+                lw=1.3 if n <= LABELS_MAX_AGENTS else 0.8,
+                zorder=2,
+                gid=f"edge-{k}",
             )
-            if labels:
-                a_, b_ = p[e.tail], p[e.head]
-                mid = (a_ + b_) / 2 + 0.5 * rad * np.array([b_[1] - a_[1], a_[0] - b_[0]])
-                ax.text(
-                    float(mid[0]),
-                    float(mid[1]),
-                    edge_label(formation, k),
-                    fontsize=font - 1,
-                    color=EDGE_COLOURS[e.kind],
-                    ha="center",
-                    va="center",
-                    zorder=5,
-                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
-                    gid=f"label-{k}",
-                )
-        if labels:
-            for i, a in enumerate(formation.agents):
-                ax.annotate(
-                    a.id,
-                    (float(p[i, 0]), float(p[i, 1])),
-                    xytext=(0.8 * ms, 0.8 * ms),
-                    textcoords="offset points",
-                    fontsize=font,
-                    fontweight="bold",
-                    ha="left",
-                    va="bottom",
-                    zorder=6,
-                    gid=f"id-{i}",
-                )
-                if steps is not None and steps[i] is not None:
-                    ax.annotate(
-                        f"s{steps[i]}",
-                        (float(p[i, 0]), float(p[i, 1])),
-                        xytext=(-0.8 * ms, -0.8 * ms),
-                        textcoords="offset points",
-                        fontsize=font - 1,
-                        color="#404040",
-                        style="italic",
-                        ha="right",
-                        va="top",
-                        zorder=6,
-                        gid=f"step-{i}",
-                    )
-        sensed = {a.sensing for a in formation.agents}
-        kinds = {e.kind for e in formation.edges}
-        handles, names = [], []
-        for s in (DISTANCE, BEARING):
-            if s in sensed:
-                handles.append(
-                    Line2D([], [], ls="none", marker="o", ms=9, mfc=SENSING_COLOURS[s], mec="black")
-                )
-                names.append(f"{s} agent")
-        for s in (DISTANCE, BEARING):
-            if s in kinds:
-                handles.append(Line2D([], [], color=EDGE_COLOURS[s], lw=1.5, marker=">", ms=5))
-                names.append(f"{s} edge (tail acts)")
-        for d in (2, 1):
-            if d in dof:
-                handles.append(
-                    Line2D([], [], ls="none", marker="o", ms=12, mfc="none", mec=LEADER_COLOURS[d])
-                )
-                names.append(f"{role[d]} ({d} DOF)")
-        if labels and steps is not None:
-            handles.append(Line2D([], [], ls="none"))
-            names.append("sN: joins at merge step N")
-        ax.legend(
-            handles,
-            names,
-            loc="upper center",
-            bbox_to_anchor=(0.5, 0.0),
-            ncol=min(len(names), 4),
-            fontsize=8,
-            frameon=False,
         )
-        ax.set_title(title, fontsize=10)
-        return _save(fig, ax, path, fmt)
+        if labels:
+            a_, b_ = p[e.tail], p[e.head]
+            mid = (a_ + b_) / 2 + 0.5 * rad * np.array([b_[1] - a_[1], a_[0] - b_[0]])
+            ax.text(
+                float(mid[0]),
+                float(mid[1]),
+                edge_label(formation, k),
+                fontsize=font - 1,
+                color=EDGE_COLOURS[e.kind],
+                ha="center",
+                va="center",
+                zorder=5,
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
+                gid=f"label-{k}",
+            )
+
+
+def _draw_agent_labels(
+    ax: Any,
+    formation: Formation,
+    p: np.ndarray,
+    steps: Sequence[int | None] | None,
+    ms: float,
+    font: float,
+) -> None:
+    """Each agent's id above right of it and (with ``steps``) its merge step below left."""
+    for i, a in enumerate(formation.agents):
+        ax.annotate(
+            a.id,
+            (float(p[i, 0]), float(p[i, 1])),
+            xytext=(0.8 * ms, 0.8 * ms),
+            textcoords="offset points",
+            fontsize=font,
+            fontweight="bold",
+            ha="left",
+            va="bottom",
+            zorder=6,
+            gid=f"id-{i}",
+        )
+        if steps is not None and steps[i] is not None:
+            ax.annotate(
+                f"s{steps[i]}",
+                (float(p[i, 0]), float(p[i, 1])),
+                xytext=(-0.8 * ms, -0.8 * ms),
+                textcoords="offset points",
+                fontsize=font - 1,
+                color="#404040",
+                style="italic",
+                ha="right",
+                va="top",
+                zorder=6,
+                gid=f"step-{i}",
+            )
+
+
+def _formation_legend(
+    ax: Any, formation: Formation, dof: Sequence[int], role: Mapping[int, str], steps: bool
+) -> None:
+    """Legend below the picture: the sensings, edge kinds and DOF roles present (and steps)."""
+    from matplotlib.lines import Line2D
+
+    sensed = {a.sensing for a in formation.agents}
+    kinds = {e.kind for e in formation.edges}
+    handles, names = [], []
+    for s in (DISTANCE, BEARING):
+        if s in sensed:
+            handles.append(
+                Line2D([], [], ls="none", marker="o", ms=9, mfc=SENSING_COLOURS[s], mec="black")
+            )
+            names.append(f"{s} agent")
+    for s in (DISTANCE, BEARING):
+        if s in kinds:
+            handles.append(Line2D([], [], color=EDGE_COLOURS[s], lw=1.5, marker=">", ms=5))
+            names.append(f"{s} edge (tail acts)")
+    for d in (2, 1):
+        if d in dof:
+            handles.append(
+                Line2D([], [], ls="none", marker="o", ms=12, mfc="none", mec=LEADER_COLOURS[d])
+            )
+            names.append(f"{role[d]} ({d} DOF)")
+    if steps:
+        handles.append(Line2D([], [], ls="none"))
+        names.append("sN: joins at merge step N")
+    ax.legend(
+        handles,
+        names,
+        loc="upper center",
+        bbox_to_anchor=(0.5, 0.0),
+        ncol=min(len(names), 4),
+        fontsize=8,
+        frameon=False,
+    )
 
 
 def formation_positions(formation: Formation) -> tuple[np.ndarray, str]:
@@ -533,7 +478,39 @@ def plot_trajectories(
     """
     fmt = output_format(path)
     n = formation.n
-    tgt = _check_points("target", target, n)
+    tgt = checked_points("target", target, n)
+    arrs, stopped = _drawable_runs(runs, n)
+    seg_idx = [(e.tail, e.head) for e in formation.edges]
+    aligned = [align(formation.formation_class, tgt, a[-1]) for a in arrs]
+    every = np.concatenate([a.reshape(-1, 2) for a in arrs] + aligned)
+    width, height, pad = fit_size(every, FORMATION_LONG_PX)
+    colours = _agent_colours(n)
+    if title is None:
+        title = f"{formation.name}: trajectories of {n} agents" + (
+            f", {len(arrs)} runs" if len(arrs) > 1 else ""
+        )
+    with reproducible_style():
+        fig = new_figure(width, height)
+        ax = _trajectory_axes(fig, every, pad)
+        lw = 1.5 if n <= LABELS_MAX_AGENTS else 0.7
+        for r, a in enumerate(arrs):
+            _draw_run(ax, r, a, colours, lw, r in stopped)
+            if seg_idx:
+                _draw_run_shapes(ax, r, a, aligned[r], seg_idx)
+        _trajectory_legend(ax, formation, colours, bool(stopped), bool(seg_idx))
+        ax.set_title(title, fontsize=10)
+        ax.tick_params(labelsize=8)
+        return save_figure(fig, ax, path, fmt)
+
+
+def _drawable_runs(runs: Sequence[np.ndarray], n: int) -> tuple[list[np.ndarray], set[int]]:
+    """The runs as float arrays, each cut at its first non-finite step, and which were cut.
+
+    Raises
+    ------
+    ValueError
+        No runs, a run of the wrong shape, or non-finite initial positions.
+    """
     arrs: list[np.ndarray] = []
     stopped: set[int] = set()
     if len(runs) == 0:
@@ -549,95 +526,105 @@ def plot_trajectories(
             a = a[: int(np.argmin(finite))]
             stopped.add(r)
         arrs.append(a)
-    seg_idx = [(e.tail, e.head) for e in formation.edges]
-    aligned = [align(formation.formation_class, tgt, a[-1]) for a in arrs]
-    every = np.concatenate([a.reshape(-1, 2) for a in arrs] + aligned)
-    width, height, pad = _size(every, FORMATION_LONG_PX)
-    colours = _agent_colours(n)
-    if title is None:
-        title = f"{formation.name}: trajectories of {n} agents" + (
-            f", {len(arrs)} runs" if len(arrs) > 1 else ""
-        )
-    with _style():
-        from matplotlib.collections import LineCollection
-        from matplotlib.lines import Line2D
+    return arrs, stopped
 
-        fig = _figure(width, height)
-        ax = fig.add_axes((0.08, 0.12, 0.88, 0.8))
-        ax.set_aspect("equal", adjustable="box")
-        lo, hi = every.min(axis=0) - pad, every.max(axis=0) + pad
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        lw = 1.5 if n <= LABELS_MAX_AGENTS else 0.7
-        for r, a in enumerate(arrs):
-            keep = _subsample(a.shape[0])
-            for i in range(n):
-                ax.plot(a[keep, i, 0], a[keep, i, 1], color=colours[i], lw=lw, gid=f"traj-{r}-{i}")
-            ax.scatter(
-                a[0, :, 0],
-                a[0, :, 1],
-                s=36,
-                facecolors="none",
-                edgecolors=colours,
-                linewidths=1.2,
-                zorder=4,
-                gid=f"start-{r}",
+
+def _trajectory_axes(fig: Any, every: np.ndarray, pad: float) -> Any:
+    """Equal-aspect axes spanning the points ``every`` plus ``pad``."""
+    ax = fig.add_axes((0.08, 0.12, 0.88, 0.8))
+    ax.set_aspect("equal", adjustable="box")
+    lo, hi = every.min(axis=0) - pad, every.max(axis=0) + pad
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    return ax
+
+
+def _draw_run(
+    ax: Any, r: int, a: np.ndarray, colours: Sequence[Any], lw: float, stopped: bool
+) -> None:
+    """Run ``r``: one line per agent, circles at the starts, stars (crosses: stopped) at the ends."""
+    n = a.shape[1]
+    keep = _subsample(a.shape[0])
+    for i in range(n):
+        ax.plot(a[keep, i, 0], a[keep, i, 1], color=colours[i], lw=lw, gid=f"traj-{r}-{i}")
+    ax.scatter(
+        a[0, :, 0],
+        a[0, :, 1],
+        s=36,
+        facecolors="none",
+        edgecolors=colours,
+        linewidths=1.2,
+        zorder=4,
+        gid=f"start-{r}",
+    )
+    ax.scatter(
+        a[-1, :, 0],
+        a[-1, :, 1],
+        s=90 if not stopped else 60,
+        marker="*" if not stopped else "x",
+        c=colours,
+        zorder=5,
+        gid=f"end-{r}",
+    )
+
+
+def _draw_run_shapes(
+    ax: Any, r: int, a: np.ndarray, aligned: np.ndarray, seg_idx: Sequence[tuple[int, int]]
+) -> None:
+    """Run ``r``'s initial shape (dashed), final shape (solid) and aligned target (dotted)."""
+    from matplotlib.collections import LineCollection
+
+    for name, pts, style, colour in (
+        ("initial", a[0], "--", "0.35"),
+        ("final", a[-1], "-", "0.1"),
+        ("target", aligned, ":", "#2ca02c"),
+    ):
+        ax.add_collection(
+            LineCollection(
+                [(pts[i], pts[j]) for i, j in seg_idx],
+                linestyles=style,
+                colors=colour,
+                linewidths=0.9 if name != "target" else 1.4,
+                zorder=3,
+                gid=f"{name}-{r}",
             )
-            ax.scatter(
-                a[-1, :, 0],
-                a[-1, :, 1],
-                s=90 if r not in stopped else 60,
-                marker="*" if r not in stopped else "x",
-                c=colours,
-                zorder=5,
-                gid=f"end-{r}",
-            )
-            if seg_idx:
-                for name, pts, style, colour in (
-                    ("initial", a[0], "--", "0.35"),
-                    ("final", a[-1], "-", "0.1"),
-                    ("target", aligned[r], ":", "#2ca02c"),
-                ):
-                    ax.add_collection(
-                        LineCollection(
-                            [(pts[i], pts[j]) for i, j in seg_idx],
-                            linestyles=style,
-                            colors=colour,
-                            linewidths=0.9 if name != "target" else 1.4,
-                            zorder=3,
-                            gid=f"{name}-{r}",
-                        )
-                    )
-        handles: list[Any] = [
-            Line2D([], [], ls="none", marker="o", mfc="none", mec="0.2", ms=7),
-            Line2D([], [], ls="none", marker="*", color="0.2", ms=10),
-        ]
-        names = ["start", "end"]
-        if stopped:
-            handles.append(Line2D([], [], ls="none", marker="x", color="0.2", ms=8))
-            names.append("last finite position")
-        if seg_idx:
-            handles += [
-                Line2D([], [], ls="--", color="0.35"),
-                Line2D([], [], ls="-", color="0.1"),
-                Line2D([], [], ls=":", color="#2ca02c", lw=1.4),
-            ]
-            names += ["initial shape", "final shape", "target (aligned to the end)"]
-        if n <= 12:
-            handles += [Line2D([], [], color=colours[i], lw=2.5) for i in range(n)]
-            names += list(formation.ids)
-        ax.legend(
-            handles,
-            names,
-            loc="upper center",
-            bbox_to_anchor=(0.5, -0.06),
-            ncol=min(len(names), 6),
-            fontsize=8,
-            frameon=False,
         )
-        ax.set_title(title, fontsize=10)
-        ax.tick_params(labelsize=8)
-        return _save(fig, ax, path, fmt)
+
+
+def _trajectory_legend(
+    ax: Any, formation: Formation, colours: Sequence[Any], stopped: bool, shapes: bool
+) -> None:
+    """Legend below the axes: start, end (last finite position), the shapes, the agents."""
+    from matplotlib.lines import Line2D
+
+    n = formation.n
+    handles: list[Any] = [
+        Line2D([], [], ls="none", marker="o", mfc="none", mec="0.2", ms=7),
+        Line2D([], [], ls="none", marker="*", color="0.2", ms=10),
+    ]
+    names = ["start", "end"]
+    if stopped:
+        handles.append(Line2D([], [], ls="none", marker="x", color="0.2", ms=8))
+        names.append("last finite position")
+    if shapes:
+        handles += [
+            Line2D([], [], ls="--", color="0.35"),
+            Line2D([], [], ls="-", color="0.1"),
+            Line2D([], [], ls=":", color="#2ca02c", lw=1.4),
+        ]
+        names += ["initial shape", "final shape", "target (aligned to the end)"]
+    if n <= 12:
+        handles += [Line2D([], [], color=colours[i], lw=2.5) for i in range(n)]
+        names += list(formation.ids)
+    ax.legend(
+        handles,
+        names,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.06),
+        ncol=min(len(names), 6),
+        fontsize=8,
+        frameon=False,
+    )
 
 
 # ------------------------------------------------------------------ basin
@@ -694,10 +681,10 @@ def plot_basin(
             raise ValueError(f"outcome {name!r}: fractions must lie in [0, 1]")
         ys.append(y)
     order = np.argsort(x, kind="stable")
-    with _style():
+    with reproducible_style():
         import matplotlib
 
-        fig = _figure(800, 500)
+        fig = new_figure(800, 500)
         ax = fig.add_axes((0.1, 0.12, 0.62, 0.78))
         cmap = matplotlib.colormaps["tab10"]
         for k, (name, y) in enumerate(zip(fractions, ys)):
@@ -718,4 +705,4 @@ def plot_basin(
         ax.tick_params(labelsize=8)
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
         ax.set_title(title or "outcome of perturbed runs", fontsize=10)
-        return _save(fig, ax, path, fmt)
+        return save_figure(fig, ax, path, fmt)

@@ -1,6 +1,8 @@
-"""Rendering of results: human text (rich), JSON.
+"""Rendering of results as human text (rich).
 
-Only this module and :mod:`hetform.cli` import rich.
+Only the render modules and :mod:`hetform.cli` import rich.  The cells and rows the
+text shares with the Markdown reports are in :mod:`hetform.render.cells`, the Markdown
+reports in :mod:`hetform.render.markdown`; both are re-exported here.
 """
 
 from __future__ import annotations
@@ -10,24 +12,32 @@ from collections.abc import Sequence
 from rich.console import Console
 from rich.table import Table
 
-from hetform import __version__
 from hetform.analyses.check import STATUS_CERTIFIED, STATUS_FAILED, FileReport, GainsReport
+from hetform.analyses.robustness import RobustnessResult
 from hetform.core.model import Finding
 from hetform.geometry.structure import CASE_DESCRIPTIONS
+from hetform.render.cells import (
+    GAINS_COLUMNS,
+    ROBUST_LIST_LIMIT,
+    ROBUST_MERGE_COLUMNS,
+    ROBUST_MERGE_LEGEND,
+    ROBUST_PAIR_COLUMNS,
+    ROBUST_SINGLE_COLUMNS,
+    finding_line,
+    gains_columns,
+    gains_rows,
+    rate_cell,
+    robustness_rows,
+    robustness_summary,
+    safe_assignment_lines,
+    short_number,
+    yes_no,
+)
+from hetform.render.markdown import gains_markdown, robustness_markdown  # noqa: F401 -- re-exported
 from hetform.synthesis import format_intervals
 
 _STATUS_STYLE = {STATUS_CERTIFIED: "bold green", STATUS_FAILED: "bold red", "error": "bold red"}
 _SEV_STYLE = {"error": "red", "warning": "yellow", "info": "cyan"}
-
-
-def finding_line(path: str, f: Finding) -> str:
-    """``path:line:col: severity: message [rule]`` (line/col omitted when unknown)."""
-    where = path
-    if f.line is not None:
-        where += f":{f.line}"
-        if f.column is not None:
-            where += f":{f.column}"
-    return f"{where}: {f.severity}: {f.message} [{f.rule}]"
 
 
 def print_findings(console: Console, path: str, findings: Sequence[Finding]) -> None:
@@ -164,68 +174,6 @@ def case_legend() -> str:
 
 
 # ------------------------------------------------------------------ gains
-def _g(x: float | None, none: str = "-") -> str:
-    return none if x is None else f"{x:.4g}"
-
-
-def _kstar(s: object) -> str:
-    st = s.min_gain_status  # type: ignore[attr-defined]
-    if st == "zero":
-        return "0"
-    if st == "boundary":
-        return _g(s.exact_min_gain)  # type: ignore[attr-defined]
-    if st == "below-range":
-        return "< range"
-    if st == "none":
-        return "NO GAIN"
-    return "-"
-
-
-def _paper(s: object, lo: float, hi: float) -> str:
-    p = s.paper  # type: ignore[attr-defined]
-    if not p.applicable:
-        return "n/a"
-    return "certifies " + format_intervals(p.intervals, lo, hi)
-
-
-def gains_rows(g: GainsReport) -> list[list[str]]:
-    """One row per merge step: the columns of :data:`GAINS_COLUMNS`."""
-    res, f = g.result, g.check.formation
-    assert res is not None and f is not None
-    lo, hi = res.search_range
-    rows = []
-    for s in res.steps:
-        rows.append(
-            [
-                str(s.index),
-                ", ".join(f.ids[a] for a in s.agents),
-                s.case,
-                ", ".join(f.edge_key(f.edges[k]) for k in s.edges),
-                _kstar(s),
-                format_intervals(s.stabilizing_intervals, lo, hi),
-                _paper(s, lo, hi),
-                _g(s.paper.quoted),
-                f"{_g(s.gain)} ({s.gain_source})",
-                _g(s.rate),
-                "yes" if s.certified else "NO",
-            ]
-        )
-    return rows
-
-
-GAINS_COLUMNS = [
-    "step",
-    "joining",
-    "case",
-    "new edges",
-    "exact k*",
-    "stabilizing k",
-    "Lemma 4 (paper)",
-    "paper quoted",
-    "gain",
-    "rate after",
-    "certified",
-]
 #: The text output splits the columns over two tables to fit a terminal.
 _TABLE_A = (0, 1, 2, 3, 8, 9, 10)
 _TABLE_B = (0, 4, 5, 6, 7)
@@ -243,8 +191,10 @@ def render_gains_text(reports: Sequence[GainsReport], console: Console) -> None:
         console.print(head, style=_STATUS_STYLE.get(g.status), highlight=False, markup=False)
         if res is not None and f is not None:
             rows = gains_rows(g)
+            columns = gains_columns(g)
+            extra = tuple(range(len(GAINS_COLUMNS), len(columns)))
             for title, cols in (
-                ("merge steps and the gains used", _TABLE_A),
+                ("merge steps and the gains used", _TABLE_A + extra),
                 (
                     "exact gain analysis per step (earlier gains fixed, new edges "
                     "share k) beside the paper's",
@@ -253,7 +203,7 @@ def render_gains_text(reports: Sequence[GainsReport], console: Console) -> None:
             ):
                 t = Table(title=title, title_justify="left")
                 for c in cols:
-                    t.add_column(GAINS_COLUMNS[c])
+                    t.add_column(columns[c])
                 for row in rows:
                     t.add_row(*[row[c] for c in cols])
                 console.print(t)
@@ -291,7 +241,7 @@ def _final_text(g: GainsReport, console: Console) -> None:
     if res.maximize is not None:
         console.print(
             f"maximize-rate: rate {res.maximize.get('rate', 0):.6g} (the spec's/default "
-            f"gains give {_g(res.spec_rate)}); {res.maximize.get('method')}; "
+            f"gains give {short_number(res.spec_rate)}); {res.maximize.get('method')}; "
             f"{res.maximize.get('note', '')}",
             highlight=False,
             markup=False,
@@ -304,7 +254,7 @@ def _final_text(g: GainsReport, console: Console) -> None:
         for mg in res.margins:
             t.add_row(
                 ", ".join(f.edge_key(f.edges[k]) for k in mg.edges),
-                _g(mg.value),
+                short_number(mg.value),
                 format_intervals([mg.final], lo, hi),
                 "-" if mg.at_step is None else format_intervals([mg.at_step], lo, hi),
                 "narrower than at its step: a later step closed a cycle through it"
@@ -312,126 +262,6 @@ def _final_text(g: GainsReport, console: Console) -> None:
                 else "",
             )
         console.print(t)
-
-
-def gains_markdown(g: GainsReport) -> str:
-    """A stability report a person can read and attach to a design review."""
-    res, f = g.result, g.check.formation
-    out: list[str] = []
-    name = g.check.name or g.path
-    out.append(f"# Stability report: {name}\n")
-    out.append(f"Spec: `{g.path}` — hetform {__version__} — verdict: **{g.status}**\n")
-    if res is None or f is None:
-        out.append("No synthesis was possible:\n")
-        out += [f"- {finding_line(g.path, x)}" for x in g.findings]
-        return "\n".join(out) + "\n"
-    lo, hi = res.search_range
-    rep = g.check
-    assert rep.generic is not None and rep.persistence is not None and rep.shape is not None
-    out.append("## Formation\n")
-    out.append(
-        f"- {f.n} agents, {f.m} edges, class {f.formation_class}; generic rank "
-        f"{rep.generic.rank}/{rep.generic.required_rank}"
-        + (f", rank at the target shape {rep.infinitesimal.rank}" if rep.infinitesimal else "")
-    )
-    out.append(
-        f"- persistent: {rep.persistence.persistent}; structure "
-        f"{rep.persistence.structure} ("
-        + ", ".join(f.ids[i] for i in rep.persistence.leaders)
-        + ")"
-    )
-    out.append(
-        f"- target shape: realization #{rep.shape.selected} of {rep.shape.count} "
-        f"({rep.shape.method}); constraint residual {rep.shape.residual:.2g}\n"
-    )
-    out.append("| agent | sensing | x | y |\n|---|---|---|---|")
-    pos = rep.shape.positions
-    assert pos is not None
-    for i, a in enumerate(f.agents):
-        out.append(f"| {a.id} | {a.sensing} | {pos[i, 0]:.6g} | {pos[i, 1]:.6g} |")
-    out.append("\n## Merge steps\n")
-    out.append(
-        "Each step adds agents to the formation so far; the gains of earlier steps are "
-        "fixed and the step's new edges share one gain k (scaled by the spec's ratios "
-        f"when the spec gives them). Search range [{lo:g}, {hi:g}].\n"
-    )
-    out.append("| " + " | ".join(GAINS_COLUMNS) + " |")
-    out.append("|" + "---|" * len(GAINS_COLUMNS))
-    for row in gains_rows(g):
-        out.append("| " + " | ".join(row) + " |")
-    out.append(
-        """
-- **exact k\\***: the infimum of the gains k that make the merged formation locally
-  exponentially stable, from root-finding on the spectral abscissa (interval ends refined to
-  relative precision {rtol:g}). "0" means stable at the bottom of the range and, to
-  first order, as k -> 0.
-- **Lemma 4 (paper)**: the gains for which the paper's sufficient condition
-  2 lambda_min(A+A^T) > |B+C^T|^2 lambda_max(D^-1) holds on the actual blocks (coordinates
-  relative to the anchor agent); "n/a" when its hypothesis (A+A^T > 0, D > 0) fails.
-- **paper quoted**: the number printed in the paper for this step, when known. It is a
-  sufficient bound derived with algebraic slips (docs/theory.md); the exact columns are what
-  is true of the model.
-""".format(rtol=res.tolerances.get("root_rtol", 0))
-    )
-    for s in res.steps:
-        if s.notes:
-            out += [f"- step {s.index}: {n}" for n in s.notes]
-    fin = res.final
-    if fin is not None:
-        out.append("## Final formation\n")
-        out.append(
-            f"- spectral abscissa {fin.spectral_abscissa:.6g}, decay rate {fin.rate:.6g}, "
-            f"certified: **{'yes' if fin.certified else 'NO'}**"
-        )
-        if fin.certificate is not None:
-            c = fin.certificate
-            out.append(
-                f"- Lyapunov certificate on the reduced coordinates: lambda_min(P) = "
-                f"{c.min_eig_P:.4g} > 0, lambda_max(A^T P + P A) = {c.max_eig_lyap:.4g} < 0, "
-                f"certified decay rate {c.margin:.4g}; re-checked independently: "
-                f"{'passed' if c.valid else 'FAILED'}"
-            )
-        elif fin.evidence == "blocks" and fin.block_certificates:
-            ok = sum(c.valid for c in fin.block_certificates)
-            out.append(
-                f"- evidence: a Lyapunov certificate per strongly connected block of the "
-                f"block-triangular reduced matrix, {ok} of {len(fin.block_certificates)} "
-                "re-checked independently; the whole is Hurwitz because its spectrum is the union "
-                "of the blocks' (docs/theory.md sec. 15)"
-            )
-        if fin.eigenvalues:
-            ev = ", ".join(f"{z.real:.4g}{z.imag:+.3g}j" for z in fin.eigenvalues[:6])
-            out.append(f"- slowest eigenvalues: {ev}")
-        for mode in fin.slowest_modes[:2]:
-            out.append(f"- mode: {mode.description}")
-        if res.maximize is not None:
-            out.append(
-                f"- maximize-rate: rate {res.maximize.get('rate', 0):.6g} "
-                f"(before: {_g(res.spec_rate)}); {res.maximize.get('method')}"
-            )
-        out.append("\n### Gain margins (each gain varied alone, the others fixed)\n")
-        out.append("| edge(s) | gain | final formation stable for | at its own step | |")
-        out.append("|---|---|---|---|---|")
-        for mg in res.margins:
-            out.append(
-                "| "
-                + ", ".join(f.edge_key(f.edges[k]) for k in mg.edges)
-                + f" | {_g(mg.value)} | {format_intervals([mg.final], lo, hi)} | "
-                + ("-" if mg.at_step is None else format_intervals([mg.at_step], lo, hi))
-                + " | "
-                + ("**critical later**" if mg.critical_later else "")
-                + " |"
-            )
-    out.append("\n## Gains to use\n")
-    out.append("| edge | gain |\n|---|---|")
-    for k, e in enumerate(f.edges):
-        out.append(f"| {f.edge_key(e)} | {_g(res.gains[k])} |")
-    if g.findings:
-        out.append("\n## Findings\n")
-        out += [f"- {x.severity}: {x.message} [{x.rule}]" for x in g.findings]
-    tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())
-    out.append(f"\nTolerances: {tol}.\n")
-    return "\n".join(out) + "\n"
 
 
 # ---- simulate / equilibria (issue 4)
@@ -597,127 +427,7 @@ def render_equilibria_text(path: str, res: object, formation: object, console: C
 
 
 # ---- robustness (issue 7)
-# Rich text, JSON and Markdown rendering of hetform.analyses.robustness results.
-from hetform.analyses.robustness import SAFE_DEFINITION, RobustnessResult, StepMode  # noqa: E402
-
-#: Stable assignments listed one per line in text and Markdown (JSON has all).
-ROBUST_LIST_LIMIT = 64
-
-
-def _yn(x: bool | None) -> str:
-    return "-" if x is None else ("yes" if x else "NO")
-
-
-def _rate(x: float | None) -> str:
-    return "-" if x is None else f"{x:.4g}"
-
-
-def _robust_ids(res: RobustnessResult, agents: Sequence[int]) -> str:
-    ids = res.formation.ids
-    return "{" + ", ".join(ids[i] for i in agents) + "}"
-
-
-def _single_note(res: RobustnessResult, i: int) -> str:
-    s = res.single[i]
-    note = s.reasons[0] if s.reasons else ""
-    if not s.safe:
-        ids = res.formation.ids
-        with_ = ", ".join(ids[j] for j in res.partners(i))
-        note += f"; safe together with: {with_ or 'no single neighbour'}"
-    return note
-
-
-def robustness_summary(res: RobustnessResult) -> str:
-    """One line: may every agent switch alone, how many assignments were evaluated and are safe."""
-    f = res.formation
-    ok = sum(1 for s in res.single if s.safe)
-    a = res.assignments
-    how = "exhaustive" if a.exhaustive else "not exhaustive"
-    return (
-        f"{f.path}: {'every agent may switch alone' if ok == f.n else 'NOT every agent may switch alone'}"
-        f" ({ok} of {f.n} single switches safe); assignments: {a.evaluated} of {a.total} evaluated "
-        f"({how}), {a.stable} safe; "
-        + (
-            "gains from the spec"
-            if res.gains_source == "spec"
-            else "gains synthesized as by `hetform gains`"
-        )
-    )
-
-
-def _robust_rows(res: RobustnessResult) -> tuple[list[list[str]], list[list[str]], list[list[str]]]:
-    f = res.formation
-    single = []
-    for i, s in enumerate(res.single):
-        single.append(
-            [
-                f.ids[i],
-                s.modes[i],
-                s.formation_class + (" (changed)" if s.class_changed else ""),
-                _yn(s.rigid),
-                _yn(s.persistent),
-                _yn(s.certified),
-                _rate(s.rate),
-                _yn(s.safe),
-                _single_note(res, i),
-            ]
-        )
-    pairs = []
-    for p in res.pairs:
-        pairs.append(
-            [
-                f"{f.ids[p.i]}, {f.ids[p.j]}",
-                ", ".join(f.edge_key(f.edges[k]) for k in p.edges),
-                _yn(p.alone[0]),
-                _yn(p.alone[1]),
-                _yn(p.together.safe),
-                _rate(p.together.rate),
-                p.category,
-            ]
-        )
-    merge = []
-    for m in res.merge:
-
-        def cell(s: StepMode) -> str:
-            txt = "yes" if s.certified else ("NO (not rigid)" if not s.rigid else "NO")
-            return f"{txt} {_rate(s.spectral_abscissa)}" + (" (spec)" if s.spec_mode else "")
-
-        merge.append(
-            [str(m.index), f.ids[m.agent], m.case, cell(m.distance), cell(m.bearing), _yn(m.both)]
-        )
-    return single, pairs, merge
-
-
-_ROBUST_SINGLE_COLS = [
-    "agent",
-    "switched to",
-    "class",
-    "rigid",
-    "persistent",
-    "certified",
-    "rate",
-    "safe",
-    "note",
-]
-_ROBUST_PAIR_COLS = [
-    "agents",
-    "edges",
-    "first alone",
-    "second alone",
-    "together",
-    "rate",
-    "category",
-]
-_ROBUST_MERGE_COLS = ["step", "joining", "case", "distance mode", "bearing mode", "both"]
-_ROBUST_MERGE_LEGEND = (
-    "merge cells: certified? and the spectral abscissa of the formation after the step; "
-    "(spec) marks the spec's own mode"
-)
-
-
-def _stable_lines(res: RobustnessResult) -> list[str]:
-    a = res.assignments
-    return [_robust_ids(res, r.switched) + f" rate {_rate(r.rate)}" for r in a.records if r.safe]
+# Rich text rendering of hetform.analyses.robustness results (Markdown: render.markdown).
 
 
 def render_robustness_text(res: RobustnessResult, console: Console) -> None:
@@ -725,21 +435,21 @@ def render_robustness_text(res: RobustnessResult, console: Console) -> None:
     console.print(robustness_summary(res), highlight=False, markup=False)
     ident = res.identity
     console.print(
-        f"the spec itself: rigid {_yn(ident.rigid)}, persistent {_yn(ident.persistent)}, "
-        f"certified {_yn(ident.certified)}, rate {_rate(ident.rate)}",
+        f"the spec itself: rigid {yes_no(ident.rigid)}, persistent {yes_no(ident.persistent)}, "
+        f"certified {yes_no(ident.certified)}, rate {rate_cell(ident.rate)}",
         highlight=False,
         markup=False,
     )
-    single, pairs, merge = _robust_rows(res)
+    single, pairs, merge = robustness_rows(res)
     for title, cols, rows in (
-        ("single switches (one agent in the other mode)", _ROBUST_SINGLE_COLS, single),
-        ("neighbouring pairs switched together", _ROBUST_PAIR_COLS, pairs),
-        ("merge steps: the joining agent in either mode", _ROBUST_MERGE_COLS, merge),
+        ("single switches (one agent in the other mode)", ROBUST_SINGLE_COLUMNS, single),
+        ("neighbouring pairs switched together", ROBUST_PAIR_COLUMNS, pairs),
+        ("merge steps: the joining agent in either mode", ROBUST_MERGE_COLUMNS, merge),
     ):
         if not rows:
             continue
         # the single-switch notes go below the table: a narrow column would wrap them
-        notes = cols is _ROBUST_SINGLE_COLS
+        notes = cols is ROBUST_SINGLE_COLUMNS
         t = Table(title=title, title_justify="left")
         for c in cols[:-1] if notes else cols:
             t.add_column(c, overflow="fold")
@@ -750,11 +460,11 @@ def render_robustness_text(res: RobustnessResult, console: Console) -> None:
             for r in rows:
                 if r[-1]:
                     console.print(f"  {r[0]}: {r[-1]}", highlight=False, markup=False)
-        if cols is _ROBUST_MERGE_COLS:
-            console.print(_ROBUST_MERGE_LEGEND, highlight=False, markup=False)
+        if cols is ROBUST_MERGE_COLUMNS:
+            console.print(ROBUST_MERGE_LEGEND, highlight=False, markup=False)
     a = res.assignments
     console.print(f"assignments: {a.strategy}", highlight=False, markup=False)
-    lines = _stable_lines(res)
+    lines = safe_assignment_lines(res)
     console.print(
         f"safe assignments (switched agents), {len(lines)} of {a.evaluated} evaluated"
         + (f", first {ROBUST_LIST_LIMIT}:" if len(lines) > ROBUST_LIST_LIMIT else ":"),
@@ -771,51 +481,3 @@ def render_robustness_text(res: RobustnessResult, console: Console) -> None:
         )
     for note in res.notes:
         console.print(f"note: {note}", highlight=False, markup=False)
-
-
-def robustness_markdown(res: RobustnessResult, *, standalone: bool = True) -> str:
-    """The "Sensing-mode robustness" section of a stability report (Markdown).
-
-    With ``standalone`` it has its own title; without, it is a ``##`` section to
-    append to :func:`gains_markdown`.
-    """
-    f = res.formation
-    out: list[str] = []
-    if standalone:
-        out.append(f"# Sensing-mode robustness: {f.name}\n")
-        out.append(f"Spec: `{f.path}` — hetform {__version__}\n")
-    else:
-        out.append("## Sensing-mode robustness\n")
-    out.append(robustness_summary(res) + ".\n")
-    out.append(
-        f"Each agent is switched to the other sensing mode on the same target shape and gains; "
-        f"{SAFE_DEFINITION}.\n"
-    )
-    single, pairs, merge = _robust_rows(res)
-    h = "##" if standalone else "###"
-    for title, cols, rows in (
-        ("Single switches", _ROBUST_SINGLE_COLS, single),
-        ("Neighbouring pairs", _ROBUST_PAIR_COLS, pairs),
-        ("Switching during the merge", _ROBUST_MERGE_COLS, merge),
-    ):
-        if not rows:
-            continue
-        out.append(f"{h} {title}\n")
-        out.append("| " + " | ".join(cols) + " |")
-        out.append("|" + "---|" * len(cols))
-        out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
-        out.append("")
-        if cols is _ROBUST_MERGE_COLS:
-            out.append(_ROBUST_MERGE_LEGEND + ".\n")
-    a = res.assignments
-    out.append(f"{h} Sensing assignments\n")
-    out.append(f"{a.strategy}. Safe: {a.stable} of {a.evaluated} evaluated.\n")
-    lines = _stable_lines(res)
-    out += [f"- {ln}" for ln in lines[:ROBUST_LIST_LIMIT]]
-    if len(lines) > ROBUST_LIST_LIMIT:
-        out.append(f"- ... {len(lines) - ROBUST_LIST_LIMIT} more (see `--format json`)")
-    for note in res.notes:
-        out.append(f"\nNote: {note}")
-    tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())
-    out.append(f"\nTolerances: {tol}.\n")
-    return "\n".join(out) + "\n"

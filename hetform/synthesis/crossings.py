@@ -66,7 +66,7 @@ def crossing_level_set(
     that neither passes the residual nor brackets a root, a crossing at ``k_r``, or
     a negative count.  The classification is re-checked by dense eigenvalues (for both
     pencils: the modal one once missed a complex pair's crossing near an eigenvalue at
-    -5e-9 and called an unstable range stabilizing, tests/test_dynamics_differential.py),
+    -5e-9 and called an unstable range stabilizing, tests/integration/test_dynamics_differential.py),
     with the margin of :func:`stability_margin`, at one point of every segment at least: ``lo`` and ``hi`` for the segments they lie in, the
     log-midpoint for every other segment; a disagreement returns None too (a crossing
     the sweep missed, or an end set by the margin rather than by an eigenvalue

@@ -462,7 +462,7 @@ def test_no_stability_without_gains(name, reports):
 # ---------------------------------------------------------------- unstable gains
 UNSTABLE = """\
 # A (distance) and B (bearing) core; C (distance) joins with A->C and C->B: for this shape the
-# merged formation is unstable for every positive gain (cf. tests/synthesis/test_synthesize.py _known).
+# merged formation is unstable for every positive gain (cf. tests/synthesis/helpers.py _known).
 hetform: 1
 name: unstable-three
 agents:

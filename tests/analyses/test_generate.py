@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import networkx as nx
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -93,3 +94,45 @@ def test_progress_counts_the_placed_agents_and_changes_nothing():
     f = grow(15, seed=4, progress=lambda d, t: calls.append((d, t)))
     assert calls == [(float(v), 15.0) for v in range(3, 16)]  # after the core pair
     assert formation_yaml(f) == formation_yaml(grow(15, seed=4))
+
+
+# The generator's sinks: hetform.analyses.generate grows the big sinks the synthesis fast
+# paths take (tests/synthesis/test_system.py relies on them).
+def _sink_and_c2(f):
+    g = nx.DiGraph([(e.tail, e.head) for e in f.edges])
+    sink = max(nx.strongly_connected_components(g), key=len)
+    # v joined by interconnection iff an earlier agent measures it (edge a -> v, a < v)
+    inter = {v for v in range(2, f.n) if any(e.head == v and e.tail < v for e in f.edges)}
+    return sink, inter
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_generator_c2_joins_the_two_coleaders(seed):
+    f = grow(80, seed=seed, interconnection_share=0.4, certify=False)
+    sink, inter = _sink_and_c2(f)
+    assert inter and sink == {0, 1} | inter
+    # the paper's Proposition 1: a -> v -> b with a and b the two co-leaders (the agents
+    # with one constraint) of the formation before v joined
+    out = [0] * f.n
+    out[0] = out[1] = 1
+    for v in range(2, f.n):
+        heads = [e.head for e in f.edges if e.tail == v and e.head < v]
+        tails = [e.tail for e in f.edges if e.head == v and e.tail < v]
+        coleaders = {a for a in range(v) if out[a] == 1}
+        if v in inter:
+            assert len(coleaders) == 2 and {tails[0], heads[0]} == coleaders
+            out[tails[0]] += 1
+        out[v] = len(heads)
+
+
+def test_generator_second_neighbour_options():
+    sizes = {}
+    for mode in ("coleader", "sink", "any"):
+        f = grow(80, seed=1, interconnection_share=0.4, certify=False, c2_second=mode)
+        sink, inter = _sink_and_c2(f)
+        sizes[mode] = len(sink)
+        if mode != "any":
+            assert sink == {0, 1} | inter
+    assert sizes["any"] > sizes["sink"]
+    with pytest.raises(ValueError, match="c2_second"):
+        grow(5, c2_second="leader")

@@ -558,7 +558,7 @@ def test_check_formation_step_verdicts_match_dense_spectrum_more():
 # ============================================================ 3. exact stabilizing intervals
 def _set_path(monkeypatch, path: str) -> None:
     """Force an interval method: ``schur`` (every eigendecomposition treated as
-    ill-conditioned: the Schur form's crossings, as tests/synthesis/test_fast_path.py forces it),
+    ill-conditioned: the Schur form's crossings, as tests/synthesis/test_system.py forces it),
     ``modal`` (the eigendecomposition's crossings) or ``grid`` (the level set only).
     The paper's Lemma 4 (not compared here, and most of synthesize's time on small
     formations) is switched off."""

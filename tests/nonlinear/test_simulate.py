@@ -285,3 +285,17 @@ def test_stiff_problems_use_bdf_and_agree_with_rk45(six):
     assert default_horizon(pair, tp, fp) == pytest.approx(20.0)
     assert choose_method(pair, tp, fp, 20.0) == ("BDF" if 1000 * 20 > STIFF_STEPS else "RK45")
     assert choose_method(pair, tp, fp, 1000.0) == "BDF"
+
+
+def test_split_names_stay_importable_from_simulate_and_are_defined_once():
+    from hetform.nonlinear import engine, results, settings
+    from hetform.nonlinear import simulate as sim
+
+    names = [n for n in vars(settings) if n.isupper()]
+    assert "RTOL" in names and "DEFAULT_SIGMAS" in names
+    for name in names:
+        assert getattr(sim, name) is getattr(settings, name), name
+    for name in ("OUTCOMES", "RunResult", "SimulationResult", "SweepResult"):
+        assert getattr(sim, name) is getattr(results, name), name
+        assert name in sim.__all__
+    assert sim.Engine is engine.Engine

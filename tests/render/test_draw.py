@@ -466,3 +466,10 @@ def test_every_shipped_spec_draws(tmp_path):
         ids = svg_ids(svg_tree(out))
         assert count(ids, "agent") == f.n and count(ids, "edge") == f.m, spec.name
         assert info.artists >= f.n + f.m
+
+
+def test_the_figure_plumbing_stays_importable_from_draw():
+    from hetform.render import figure
+
+    for name in ("FORMATS", "DPI", "MIN_SIDE_PX", "PlotInfo", "output_format"):
+        assert getattr(draw, name) is getattr(figure, name), name

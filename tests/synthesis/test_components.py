@@ -7,6 +7,9 @@
 * A unilateral step's changed block is ``k A1`` with no gain-independent part: its
   stabilizing set is all of ``k > 0`` or nothing (:meth:`_System.scale_invariant`),
   which must equal the dense level set's answer.
+* :class:`~hetform.synthesis.components.ComponentTracker`'s incremental components must be
+  networkx's and the batch SCC code's at every step, and a whole synthesis with the
+  tracker what it is without it (``use_structure=False``).
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ from hetform.analyses.generate import grow
 from hetform.core.model import BEARING, DISTANCE, make_formation
 from hetform.dynamics import edge_blocks
 from hetform.geometry.structure import merge_order
-from tests.synthesis.test_fast_path import assert_same_steps
+from hetform.synthesis import synthesize
+from tests.synthesis.helpers import assert_same_steps
 
 
 def _per_step(f, gains, mode):
@@ -147,3 +151,98 @@ def test_skipping_ill_conditioned_eigendecompositions_changes_no_answer(monkeypa
     # interval ends (and gains chosen from them) to the root-finding's precision: the
     # unskipped run may also get the Nyquist candidates, so a different grid
     assert_same_steps(fast.steps, full.steps)
+
+
+@pytest.mark.parametrize("n, seed", [(20, 1), (45, 2)])
+def test_incremental_components_and_fast_blocks_match_the_generic_path(n, seed):
+    import networkx as nx
+
+    from hetform.analyses.generate import grow
+    from hetform.dynamics import edge_blocks
+    from hetform.dynamics.components import digraph_components
+    from hetform.geometry.structure import merge_order
+    from hetform.synthesis.components import ComponentTracker as _Structure
+    from hetform.synthesis.system import StepSystem as _System
+
+    f = grow(n, seed=seed, interconnection_share=0.5, gains=1.0)
+    target = f.sketch()
+    merge = merge_order(f)
+    unit = edge_blocks(f, target, np.ones(f.m))
+    st = _Structure(f)
+    placed: list[int] = []
+    for step in merge.steps:
+        placed += list(step.agents)
+        st.add(step.agents)
+        g = nx.DiGraph()
+        g.add_nodes_from(placed)
+        g.add_edges_from((e.tail, e.head) for e in f.edges if e.tail in placed and e.head in placed)
+        expect = {frozenset(c) for c in nx.strongly_connected_components(g)}
+        assert set(st.key.values()) == expect
+        # the batch SCC code of dynamics, on the same sub-digraph
+        loc = {a: i for i, a in enumerate(placed)}
+        among = [e for e in f.edges if e.tail in loc and e.head in loc]
+        comps, succ = digraph_components(
+            len(placed), [loc[e.tail] for e in among], [loc[e.head] for e in among]
+        )
+        assert {frozenset(placed[i] for i in c) for c in comps} == expect
+        assert sum(1 for s in succ if not s) == len(st.sinks)
+        free = {k: 1.0 for k in step.edges}
+        fixed = {k: 1.0 for k in st.active if k not in free}
+        dirty = frozenset(step.agents)
+        fast = _System(f, target, placed, fixed, free, unit, {}, dirty, structure=st)
+        slow = _System(f, target, placed, fixed, free, unit, {}, dirty)
+        for k in (1e-2, 1.0, 37.0):
+            assert fast.alpha(k) == pytest.approx(slow.alpha(k), rel=1e-12, abs=1e-13)
+        assert fast.n_sinks == slow.n_sinks == 1
+
+
+@pytest.mark.parametrize(
+    "n, seed, second, gains",
+    [
+        (14, 2, "coleader", None),
+        # second neighbours anywhere: one edge merges several components at once
+        (30, 3, "any", None),
+        # the spec's gains, uncertified placements: some merged formations are unstable
+        (30, 4, "any", 1.0),
+    ],
+)
+def test_synthesize_fast_path_matches_the_generic_path(n, seed, second, gains):
+    # the incremental-component path (cached blocks kept in a heap, _Aggregate) against
+    # the rebuild-everything path: the same intervals (to 1e-9 relative: both refine to
+    # ROOT_RTOL), gains, verdicts, margins
+    from hetform.analyses.generate import grow
+    from hetform.geometry.structure import merge_order
+
+    f = grow(
+        n,
+        seed=seed,
+        interconnection_share=0.5,
+        c2_second=second,
+        gains=gains,
+        certify=gains is None,
+    )
+    p, mer = f.sketch(), merge_order(f)
+    a = synthesize(f, p, mer)
+    b = synthesize(f, p, mer, use_structure=False)
+    assert a.certified == b.certified
+    if gains is not None:
+        assert any(not s.certified for s in a.steps)
+    for sa, sb in zip(a.steps, b.steps, strict=True):
+        assert (sa.certified, sa.min_gain_status, sa.gain_source) == (
+            sb.certified,
+            sb.min_gain_status,
+            sb.gain_source,
+        )
+        assert len(sa.stabilizing_intervals) == len(sb.stabilizing_intervals)
+        for ia, ib in zip(sa.stabilizing_intervals, sb.stabilizing_intervals, strict=True):
+            for x, y in ((ia.low, ib.low), (ia.high, ib.high)):
+                assert (x is None) == (y is None)
+                if x is not None:
+                    assert x == pytest.approx(y, rel=1e-9)
+        assert sa.gain == pytest.approx(sb.gain, rel=1e-9)
+    assert len(a.margins) == len(b.margins)
+    for ma, mb in zip(a.margins, b.margins, strict=True):
+        for x, y in ((ma.final.low, mb.final.low), (ma.final.high, mb.final.high)):
+            assert (x is None) == (y is None)
+            if x is not None:
+                assert x == pytest.approx(y, rel=1e-6)

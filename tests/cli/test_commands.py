@@ -14,6 +14,8 @@ import pytest
 from typer.testing import CliRunner
 
 import hetform
+import hetform.synthesis as syn
+from hetform.analyses.generate import grow
 from hetform.cli import app
 from hetform.io.spec import load_spec
 from tests.analyses.test_check import FILE_REPORT_KEYS, SPECS
@@ -47,7 +49,6 @@ def _strip_gains(text: str) -> str:
     return out
 
 
-# ===================================================================== check: exit codes
 @pytest.mark.parametrize("name", sorted(n for n, e in SPECS.items() if e.status == "certified"))
 def test_check_certified_spec_exits_0(name):
     r = invoke("check", SPECS_DIR / name)
@@ -202,7 +203,6 @@ def test_check_text_shows_the_singular_values_of_the_json(tmp_path, monkeypatch)
     assert doc["rank_method"] == "svd" and f"smallest singular values {want};" in line
 
 
-# ===================================================================== as a process
 def _run_module(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "hetform", *args],
@@ -229,7 +229,6 @@ def test_python_m_hetform_bad_option_exits_2():
     assert "No such option: --bogus" in p.stderr
 
 
-# ===================================================================== gains
 STEP_KEYS = {
     "agents",
     "case",
@@ -482,3 +481,43 @@ def test_gains_on_not_rigid_says_fix_check_first(in_root):
     (f,) = json.loads(r.stdout)["files"]
     assert f["steps"] == [] and f["final"] is None and f["gains"] == {}
     assert "gains-no-analysis" in {x["rule"] for x in f["findings"]}
+
+
+def test_gains_cli_output_has_no_progress_bar_when_piped():
+    # piped (CliRunner): no bar, the output is the report alone
+    from typer.testing import CliRunner
+
+    from hetform.cli import app
+
+    r = CliRunner().invoke(app, ["gains", "specs/six-agents.yaml"])
+    assert r.exit_code == 0
+    assert r.output.startswith("specs/six-agents.yaml: certified")
+
+
+def test_gains_json_reports_block_size_and_method(tmp_path):
+    # the evidence of each step says how large the analysed block was and how its
+    # intervals were found
+    import json
+
+    from typer.testing import CliRunner
+
+    from hetform.cli import app
+    from hetform.io.writespec import formation_yaml
+
+    f = grow(70, seed=2, interconnection_share=0.9, gains=1.0)
+    spec = tmp_path / "g.yaml"
+    spec.write_text(formation_yaml(f, comment="test"))
+    r = CliRunner().invoke(app, ["gains", str(spec), "--format", "json"])
+    assert r.exit_code in (0, 1), r.output
+    steps = json.loads(r.stdout)["files"][0]["steps"]
+    # the core step: both edges new, no gain-independent part (every gain or none)
+    assert steps[0]["interval_method"] == "scale-invariant"
+    sizes = [s["block_size"] for s in steps]
+    assert all(isinstance(b, int) and b >= 0 for b in sizes)
+    big = [s for s in steps if s["block_size"] > syn.settings.FAST_BLOCK]
+    assert big and any(s["interval_method"] == "crossings" for s in big)
+    assert all(
+        s["interval_method"] != "crossings"
+        for s in steps
+        if s["block_size"] <= syn.settings.FAST_BLOCK
+    )
