@@ -43,7 +43,7 @@ from hetform.synthesis import GainsOptions, GainsResult, StepStability, certify_
 NEAR_DEGENERATE_RTOL = 1e-2
 #: Largest formation whose rank at the target shape ``check`` computes by a dense SVD
 #: (all singular values, exact); above it the rank follows from the shape's
-#: construction order (:func:`hetform.geometry.rigidity.construction_rank`, O(m)) with sparse
+#: construction order (:func:`hetform.geometry.construction.construction_rank`, O(m)) with sparse
 #: estimates of the extreme singular values, and only without a construction order
 #: from the dense SVD again, up to :data:`hetform.geometry.rigidity.MAX_DENSE_AGENTS` agents.
 DENSE_RANK_AGENTS = 200
@@ -62,7 +62,7 @@ REALIZATION_BLOCKS_AGENTS = 100
 STABILITY_BLOCK_LIMIT = 1200
 
 #: Largest formation whose degenerate target ``check`` probes for a finite flex (two
-#: least-squares runs, :func:`hetform.geometry.shape.flexes_finitely`).
+#: least-squares runs, :func:`hetform.geometry.lsq.flexes_finitely`).
 FLEX_PROBE_AGENTS = 200
 #: Largest formation whose merge steps ``check`` tests for stabilizability when the spec has
 #: no gains (one exact stabilizing-set computation per step, :func:`synthesize` without
@@ -130,7 +130,7 @@ class FileReport:
 
         Not generically rigid; or the construction met overlapping constraints
         (:attr:`ShapeResult.continua`); or the target's infinitesimal motion extends to a
-        finite one (:attr:`finite_flex`, :func:`hetform.geometry.shape.flexes_finitely`).
+        finite one (:attr:`finite_flex`, :func:`hetform.geometry.lsq.flexes_finitely`).
         """
         gen, shp = self.generic, self.shape
         if gen is None or shp is None:
@@ -172,9 +172,9 @@ def check_formation(
     (:func:`hetform.geometry.pebble.merge_independent`, on the spec's ``merge:`` or on the
     order :func:`hetform.geometry.pebble.peel_order` finds; else the global pebble game,
     ``O(n m)`` worst case), realizations by one intersection per agent with
-    an enumeration capped at ``hetform.geometry.shape.ENUMERATION_WORK`` positions,
+    an enumeration capped at ``hetform.geometry.enumeration.ENUMERATION_WORK`` positions,
     the rank at the shape by the construction
-    (:func:`hetform.geometry.rigidity.construction_rank`) above
+    (:func:`hetform.geometry.construction.construction_rank`) above
     :data:`DENSE_RANK_AGENTS` agents (dense SVD below), the extreme singular
     values by a fill-free sparse LU and Lanczos (``O(m)`` per iteration),
     persistence and the merge steps locally.  Stability (when the spec has
@@ -310,7 +310,7 @@ def target_shape(
     The one rule ``check`` and ``robustness`` share: a formation that is not generically
     rigid has a continuum of realizations, so one least-squares start (from the sketch)
     gives the one the designer drew -- more would say nothing; a rigid one gets
-    :data:`hetform.geometry.shape.LSQ_STARTS` starts besides the enumeration.
+    :data:`hetform.geometry.lsq.LSQ_STARTS` starts besides the enumeration.
     """
     return realize(
         formation, lsq_starts=LSQ_STARTS if gen.rigid else 1, max_realizations=max_realizations
@@ -327,7 +327,7 @@ def rank_at_shape(
     """Rank at the target shape: dense SVD when small, else by the construction order.
 
     Up to :data:`DENSE_RANK_AGENTS` agents the dense SVD; above it the construction
-    ``order`` when it covers every agent (:func:`hetform.geometry.rigidity.construction_rank`);
+    ``order`` when it covers every agent (:func:`hetform.geometry.construction.construction_rank`);
     else the dense SVD again up to :data:`hetform.geometry.rigidity.MAX_DENSE_AGENTS`
     agents.  Beyond that the rank is not computed: ``(None, [warning])`` says so.
     """

@@ -1,4 +1,4 @@
-"""The Jacobian on the complement of the trivial motions (built in :mod:`hetform.geometry.rigidity`)."""
+"""The Jacobian on the complement of the trivial motions (built in :mod:`hetform.geometry.motions`)."""
 
 from __future__ import annotations
 

@@ -70,7 +70,7 @@ RESIDUAL_RTOL = 1e-9
 #: A relative equilibrium is *moving* when ``|v| > MOVING_RTOL * vscale``.
 MOVING_RTOL = 1e-6
 #: A configuration is a realization of the constraints when every constraint error
-#: (``shape.constraint_errors``: relative for distances, absolute for unit bearings) is
+#: (``constraints.constraint_errors``: relative for distances, absolute for unit bearings) is
 #: at most this; equals ``shape.CONSTRAINT_TOL``.
 REALIZATION_TOL = 1e-6
 #: Two solutions are the same when, in canonical form, every agent differs by at most
@@ -204,7 +204,7 @@ class Field:
         return np.sqrt(np.einsum("...k,...k->...", z, z))
 
     def errors(self, X: np.ndarray) -> np.ndarray:
-        """Constraint errors (as :func:`hetform.geometry.shape.constraint_errors`), shape ``(..., m)``."""
+        """Constraint errors (as :func:`hetform.geometry.constraints.constraint_errors`), shape ``(..., m)``."""
         z = X[..., self.heads, :] - X[..., self.tails, :]
         r = np.sqrt(np.einsum("...k,...k->...", z, z))
         dist_err = np.abs(r - self.dstar) / self.dstar

@@ -7,7 +7,7 @@ integration engine (:mod:`hetform.nonlinear.engine`) reads them from here.
 from __future__ import annotations
 
 #: Converged: every constraint error (relative for distances, absolute for unit
-#: bearings; ``shape.constraint_errors``) at most this.
+#: bearings; ``constraints.constraint_errors``) at most this.
 CONVERGE_TOL = 1e-3
 #: A run is retired as converged once every error is below ``RETIRE_FACTOR * tol``
 #: and the realization it approaches is linearly stable (it stays: Sec. 4 of the theory).

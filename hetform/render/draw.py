@@ -447,7 +447,7 @@ def plot_trajectories(
     formation : Formation
     target : ndarray, shape (n, 2)
         The target shape; drawn dotted, aligned (by the formation's trivial
-        motions, :func:`hetform.geometry.shape.align`) to each run's final positions,
+        motions, :func:`hetform.geometry.constraints.align`) to each run's final positions,
         so a run that converged ends on it.
     runs : sequence of ndarray, each of shape (T_r, n, 2)
         Positions over time, agents in formation order, ``T_r >= 1``.

@@ -433,3 +433,57 @@ def test_result_to_dict_is_plain():
     assert d["rigid"] is False and d["rank"] == 3
     assert d["motions"][0]["description"] == "C can move along (0.00, 1.00) relative to A, B"
     assert all(type(x) is float for x in d["singular_values"])
+
+
+# ------------------------------------------------------- the split of the module: names stay
+#: Names of this module that live in another geometry module now (re-exported here).
+RIGIDITY_MOVED = {
+    "matrix": ["RANK_TOL", "ShapeError", "rigidity_matrix", "sparse_rigidity_matrix"],
+    "motions": [
+        "MOTION_TOL",
+        "SPEED_TIE_TOL",
+        "Motion",
+        "describe_motion",
+        "trivial_basis",
+        "trivial_generators",
+    ],
+    "degeneracy": ["DegenerateAgent", "local_degeneracies"],
+    "construction": [
+        "ARPACK_SEED",
+        "LU_PIVOT_THRESH",
+        "SPARSE_SV_OVERFLOW",
+        "SPARSE_SV_RTOL",
+        "ConstructionOrderError",
+        "ConstructionRank",
+        "SparseSingularValues",
+        "construction_rank",
+        "sparse_singular_values",
+    ],
+}
+
+
+@pytest.mark.parametrize("home", sorted(RIGIDITY_MOVED))
+def test_rigidity_reexports_what_moved(home):
+    import importlib
+
+    import hetform.geometry.rigidity as rig
+
+    new = importlib.import_module(f"hetform.geometry.{home}")
+    for name in RIGIDITY_MOVED[home]:
+        assert getattr(rig, name) is getattr(new, name), name
+    assert all(hasattr(rig, name) for name in rig.__all__)
+
+
+def test_geometry_constants_are_defined_once():
+    import ast
+    from pathlib import Path
+
+    import hetform.geometry.rigidity as rig
+
+    homes: dict[str, list[str]] = {}
+    for p in sorted(Path(rig.__file__).parent.glob("*.py")):
+        for node in ast.parse(p.read_text(encoding="utf-8")).body:
+            for t in node.targets if isinstance(node, ast.Assign) else []:
+                if isinstance(t, ast.Name) and t.id.isupper():
+                    homes.setdefault(t.id, []).append(p.stem)
+    assert {k: v for k, v in homes.items() if len(v) > 1} == {}

@@ -174,10 +174,10 @@ def _stretched(n: int, factor: float = 1.7):
 
 @pytest.mark.parametrize("sparse", [False, True])
 def test_least_squares_jacobian_matches_finite_differences(sparse):
-    from hetform.geometry.shape import _Residuals
+    from hetform.geometry.lsq import Residuals
 
     f = no_core_chain(12, seed=2)
-    res = _Residuals(f)
+    res = Residuals(f)
     res.sparse = sparse
     x = np.random.default_rng(0).normal(scale=3.0, size=2 * f.n)
     J = res.jac(x)
@@ -205,9 +205,9 @@ def test_least_squares_fallback_reaches_a_realization_from_a_rough_sketch(
     # 40 agents, no construction: from a sketch 5 % of the spread off, the dense (SVD) and
     # the sparse (LSMR) trust-region steps both reach a configuration meeting every
     # constraint, the same shape up to translation (heterogeneous: unique near the sketch)
-    import hetform.geometry.shape as shape_mod
+    import hetform.geometry.lsq as lsq_mod
 
-    monkeypatch.setattr(shape_mod, "LSQ_SPARSE_AGENTS", sparse_above)
+    monkeypatch.setattr(lsq_mod, "LSQ_SPARSE_AGENTS", sparse_above)
     exact = no_core_chain(40, seed=1)
     sk = exact.sketch()
     rough = sk + np.random.default_rng(5).normal(scale=0.5, size=sk.shape)
@@ -242,13 +242,13 @@ def test_inconsistent_construction_stops_at_its_search_limit(monkeypatch):
     # Without a limit the depth-first search proves that no branch works, which takes 2^k
     # placements for k two-candidate agents before the conflict; with a limit of a few
     # placements it stops, says so (not "no shape satisfies"), and still names the agent
-    import hetform.geometry.shape as shape_mod
+    import hetform.geometry.enumeration as enumeration_mod
 
     f = _stretched(30)
     full = realize(f)
     (msg,) = [x.message for x in full.findings if x.rule == "shape-inconsistent"]
     assert msg.startswith("no shape satisfies all constraints") and "search limit" not in msg
-    monkeypatch.setattr(shape_mod, "PLACEMENT_WORK", 0)  # budget 2 n = 60 placements
+    monkeypatch.setattr(enumeration_mod, "PLACEMENT_WORK", 0)  # budget 2 n = 60 placements
     cut = realize(f)
     assert cut.count == 0 and cut.positions is None
     (msg,) = [x.message for x in cut.findings if x.rule == "shape-inconsistent"]
@@ -313,3 +313,52 @@ def test_inconsistent_construction_points_at_the_failing_agents_edge():
     agent = bad.message.split("no position of ")[1].split(" ")[0]
     first = next(i for i, line in enumerate(text.splitlines(), 1) if f'{{from: "{agent}"' in line)
     assert bad.line == first and bad.column is not None
+
+
+# ------------------------------------------------------- the split of the module: names stay
+#: Names of this module that live in another geometry module now (re-exported here).
+SHAPE_MOVED = {
+    "constraints": [
+        "CONSTRAINT_TOL",
+        "EXACT_ULPS",
+        "align",
+        "constraint_errors",
+        "deviation",
+        "diameter",
+        "exact_sketch",
+        "max_error",
+    ],
+    "curves": ["DOUBLE_ROOT_ULPS", "Continuum"],
+    "enumeration": [
+        "ENUMERATION_WORK",
+        "MAX_REALIZATIONS",
+        "PLACEMENT_WORK",
+        "construction_order",
+        "enumeration_cap",
+        "placement_budget",
+    ],
+    "lsq": [
+        "FLEX_PROBE_RATIO",
+        "FLEX_PROBE_STEP",
+        "LSQ_DIAGNOSTIC_LSMR_ITER",
+        "LSQ_DIAGNOSTIC_NFEV",
+        "LSQ_DIAGNOSTIC_STARTS",
+        "LSQ_MAX_NFEV",
+        "LSQ_SPARSE_AGENTS",
+        "LSQ_STARTS",
+        "LSQ_WORK",
+        "flexes_finitely",
+        "lsq_starts_for",
+    ],
+}
+
+
+@pytest.mark.parametrize("home", sorted(SHAPE_MOVED))
+def test_shape_reexports_what_moved(home):
+    import importlib
+
+    import hetform.geometry.shape as shape_mod
+
+    new = importlib.import_module(f"hetform.geometry.{home}")
+    for name in SHAPE_MOVED[home]:
+        assert getattr(shape_mod, name) is getattr(new, name), name

@@ -19,6 +19,7 @@ import hetform.analyses.check as check_mod
 from hetform.analyses.check import check_formation
 from hetform.analyses.generate import grow
 from hetform.core.model import BEARING, DISTANCE, make_formation
+from hetform.geometry.enumeration import dedupe_realizations
 from hetform.geometry.pebble import generic_rigidity, merge_independent, prefix_ranks
 from hetform.geometry.rigidity import (
     construction_rank,
@@ -26,7 +27,7 @@ from hetform.geometry.rigidity import (
     rigidity_matrix,
     sparse_singular_values,
 )
-from hetform.geometry.shape import ENUMERATION_WORK, _dedupe, enumeration_cap, realize
+from hetform.geometry.shape import ENUMERATION_WORK, enumeration_cap, realize
 from hetform.geometry.structure import merge_order
 from hetform.render.json import document
 
@@ -268,8 +269,8 @@ def test_fast_dedupe_equals_pairwise_dedupe(seed):
     assert len(reals) > 3
     doubled = reals + [r.copy() for r in reals[::2]]  # exact duplicates to drop
     cls = f.formation_class
-    fast = _dedupe(cls, doubled, fixed_core=True)
-    slow = _dedupe(cls, doubled, fixed_core=False)
+    fast = dedupe_realizations(cls, doubled, fixed_core=True)
+    slow = dedupe_realizations(cls, doubled, fixed_core=False)
     assert len(fast) == len(slow) == len(reals)
 
 

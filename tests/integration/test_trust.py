@@ -16,8 +16,9 @@ from hypothesis import strategies as st
 from hetform.analyses.check import check_formation, check_path
 from hetform.core.model import make_formation
 from hetform.dynamics.stability import _l1_representative
+from hetform.geometry.curves import intersect
 from hetform.geometry.rigidity import construction_rank, rigidity_matrix, trivial_basis
-from hetform.geometry.shape import _intersect, construction_order, exact_sketch, realize
+from hetform.geometry.shape import construction_order, exact_sketch, realize
 from hetform.io.spec import load_spec
 from hetform.render.json import document
 from tests.families import transform, unilateral_chain
@@ -134,7 +135,7 @@ def test_tangency_is_one_double_root_not_two_points():
         r = rng.uniform(0.1, 10)
         touch = o + 1.7 * g
         c = touch + r * np.array([-g[1], g[0]])
-        pts = _intersect(("circle", c, r), ("ray", o, g), 10.0)
+        pts = intersect(("circle", c, r), ("ray", o, g), 10.0)
         assert len(pts) == 1
         assert np.hypot(*(pts[0] - touch)) <= 1e-9 * (np.hypot(*o) + r)
 
@@ -142,7 +143,7 @@ def test_tangency_is_one_double_root_not_two_points():
 def test_near_tangency_stays_two_points():
     # 1e-4 inside the tangency (relative): a genuine pair of points ~2 sqrt(2e-4 r^2) apart
     c, r = np.array([0.0, 1.0]), 1.0
-    pts = _intersect(
+    pts = intersect(
         ("circle", c, r * (1 + 1e-4)), ("ray", np.array([-5.0, 0.0]), np.array([1.0, 0.0])), 5.0
     )
     assert len(pts) == 2

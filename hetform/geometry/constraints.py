@@ -1,0 +1,140 @@
+"""Constraint errors of a configuration, the exact-sketch test, and alignment modulo trivial motions.
+
+A configuration ``p`` (``(n, 2)``) meets edge ``i -> j``'s constraint when its error is at
+most :data:`CONSTRAINT_TOL`: ``| |z| - d* | / d*`` for a distance, ``|g - g*|`` for a
+bearing (``z = p_j - p_i``, ``g = z / |z|``).  Configurations are compared after the
+trivial motion of the class that brings one closest to the other (:func:`align`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hetform.core.model import BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
+
+__all__ = [
+    "CONSTRAINT_TOL",
+    "EPS",
+    "EXACT_ULPS",
+    "align",
+    "constraint_errors",
+    "deviation",
+    "diameter",
+    "edge_targets",
+    "exact_sketch",
+    "max_error",
+    "target_errors",
+]
+
+#: Relative tolerance on a realized constraint: a distance is met when
+#: ``| |z| - d* | <= CONSTRAINT_TOL * d*``; a bearing when ``|g - g*| <= CONSTRAINT_TOL``.
+CONSTRAINT_TOL = 1e-6
+#: A sketch is *exact* when it satisfies every constraint to rounding: edge ``(i, j)``'s error
+#: (relative for distances, absolute for unit bearings) at most
+#: ``EXACT_ULPS * eps * (1 + (|p_i| + |p_j|) / |p_j - p_i|)`` -- the rounding of the positions
+#: themselves, seen through the edge.  An exact sketch is a realization: the construction
+#: snaps to it and it is the target shape (the rank is taken there, not at a recomputed
+#: point a rounding error away: docs/theory.md, "Exact special positions").
+EXACT_ULPS = 64.0
+#: Machine epsilon of float64 (the unit of the rounding tolerances).
+EPS = float(np.finfo(float).eps)
+
+
+# --------------------------------------------------------------------- errors
+def edge_targets(formation: Formation) -> tuple[np.ndarray, ...]:
+    """Edge arrays ``(tails, heads, is_distance, d*, g*)`` for vectorized constraint errors."""
+    m = formation.m
+    tails = np.fromiter((e.tail for e in formation.edges), dtype=int, count=m)
+    heads = np.fromiter((e.head for e in formation.edges), dtype=int, count=m)
+    is_d = np.fromiter((e.kind == DISTANCE for e in formation.edges), dtype=bool, count=m)
+    dist = np.fromiter(
+        (e.distance if e.distance is not None else 1.0 for e in formation.edges),
+        dtype=float,
+        count=m,
+    )
+    g = np.array(
+        [e.bearing if e.bearing is not None else (1.0, 0.0) for e in formation.edges], dtype=float
+    ).reshape(m, 2)
+    return tails, heads, is_d, dist, g
+
+
+def target_errors(targets: tuple[np.ndarray, ...], p: np.ndarray) -> np.ndarray:
+    """Per-edge errors at ``p`` against :func:`edge_targets` (as :func:`constraint_errors`)."""
+    tails, heads, is_d, dist, g = targets
+    z = p[heads] - p[tails]
+    r = np.hypot(z[:, 0], z[:, 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = z / r[:, None]
+        err_b = np.hypot(unit[:, 0] - g[:, 0], unit[:, 1] - g[:, 1])
+    err_b = np.where(r == 0.0, 2.0, err_b)
+    return np.where(is_d, np.abs(r - dist) / dist, err_b)
+
+
+def constraint_errors(formation: Formation, p: np.ndarray) -> np.ndarray:
+    """Per-edge constraint error at ``p``: ``| |z| - d* | / d*`` or ``|g - g*|`` (2 at ``z = 0``).
+
+    Vectorized, ``O(m)``.
+    """
+    if formation.m == 0:
+        return np.empty(0)
+    return target_errors(edge_targets(formation), np.asarray(p, dtype=float))
+
+
+def exact_sketch(formation: Formation, sketch: np.ndarray | None) -> bool:
+    """Whether ``sketch`` satisfies every constraint to the rounding of its own coordinates.
+
+    Edge ``(i, j)``'s error (:func:`constraint_errors`) must be at most
+    ``EXACT_ULPS * eps * (1 + (|p_i| + |p_j|) / |p_j - p_i|)``: the positions are known to
+    ``eps |p|`` each, which moves the edge vector by that much relative to its length.
+    O(m).  False without a sketch, or with two agents at the same point.
+    """
+    if sketch is None or formation.m == 0:
+        return sketch is not None
+    tails, heads, *_ = targets = edge_targets(formation)
+    z = sketch[heads] - sketch[tails]
+    r = np.hypot(z[:, 0], z[:, 1])
+    if np.any(r == 0.0):
+        return False
+    size = np.hypot(sketch[:, 0], sketch[:, 1])
+    tol = EXACT_ULPS * EPS * (1.0 + (size[tails] + size[heads]) / r)
+    return bool(np.all(target_errors(targets, sketch) <= tol))
+
+
+def max_error(formation: Formation, p: np.ndarray) -> float:
+    """Largest entry of :func:`constraint_errors` (0 for a formation without edges)."""
+    if formation.m == 0:
+        return 0.0
+    return float(np.max(constraint_errors(formation, p)))
+
+
+# ----------------------------------------------------------------- alignment
+def align(formation_class: str, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The image of ``p`` under the trivial motion that brings it closest to ``q``.
+
+    Least squares over translations; plus rotations and reflections for
+    distance-only formations (orthogonal Procrustes); plus positive scalings
+    for bearing-only ones.
+    """
+    pc = p - p.mean(axis=0)
+    qc = q - q.mean(axis=0)
+    if formation_class == DISTANCE_ONLY:
+        u, _, vt = np.linalg.svd(pc.T @ qc)
+        pc = pc @ (u @ vt)
+    elif formation_class == BEARING_ONLY:
+        den = float(np.sum(pc * pc))
+        s = float(np.sum(pc * qc)) / den if den > 0 else 1.0
+        pc = pc * max(s, 0.0)
+    return pc + q.mean(axis=0)
+
+
+def diameter(p: np.ndarray) -> float:
+    """Largest extent of a configuration (at least 1e-12, to divide by)."""
+    if len(p) < 2:
+        return 1.0
+    return max(float(np.max(np.ptp(p, axis=0))), 1e-12)
+
+
+def deviation(formation_class: str, p: np.ndarray, sketch: np.ndarray) -> float:
+    """Largest per-agent distance of ``sketch`` from ``p`` aligned to it, over the diameter."""
+    a = align(formation_class, p, sketch)
+    return float(np.max(np.hypot(*(a - sketch).T))) / diameter(sketch)

@@ -1,0 +1,179 @@
+"""Local diagnosis of a shape: agents whose constraint rows are parallel in their own columns.
+
+Parallel rows come from two distance (or two bearing) edges along one line, or a distance
+edge perpendicular to a bearing edge.  :func:`local_degeneracies` tests every agent's
+out-edges and incident edges (``O(m)``); :func:`construction_degeneracy` names the agent
+of a singular step of a construction order (:func:`hetform.geometry.construction.construction_rank`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from hetform.core.model import BEARING, BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
+from hetform.geometry.matrix import RANK_TOL, edge_rows, shape_positions
+from hetform.geometry.motions import format_vector, signed
+
+__all__ = ["DegenerateAgent", "construction_degeneracy", "local_degeneracies"]
+
+
+@dataclass(frozen=True)
+class DegenerateAgent:
+    """An agent whose constraints, restricted to its own two coordinates, are parallel rows.
+
+    Attributes
+    ----------
+    agent : int
+    edges : tuple of int
+        The edges examined (all give parallel rows in the agent's columns).
+    scope : str
+        ``"own"``: the agent's out-edges, the constraints it maintains itself;
+        it cannot fix its position from its own measurements (a local
+        diagnosis: other agents' edges may still make the shape rigid).
+        ``"incident"``: every edge at the agent; the shape is then certainly
+        not infinitesimally rigid, as the agent alone can move along
+        ``direction`` (a non-trivial motion: it fixes every other agent; not
+        reported for two-agent pure formations, where it is a rotation or
+        scaling).
+        ``"construction"``: its edges to earlier agents of a construction order
+        (see :func:`construction_rank`); also certain flexibility.
+    direction : (float, float)
+        Unit vector orthogonal to the rows: the motion those rows do not see.
+    message : str
+    """
+
+    agent: int
+    edges: tuple[int, ...]
+    scope: Literal["own", "incident", "construction"]
+    direction: tuple[float, float]
+    message: str
+
+
+def _edges_phrase(formation: Formation, idxs: Sequence[int]) -> str:
+    es = [formation.edges[k] for k in idxs]
+    dist = [formation.edge_key(e) for e in es if e.kind == DISTANCE]
+    bear = [formation.edge_key(e) for e in es if e.kind == BEARING]
+    if dist and bear:
+        d = ("distance edge " if len(dist) == 1 else "distance edges ") + " and ".join(dist)
+        b = ("bearing edge " if len(bear) == 1 else "bearing edges ") + " and ".join(bear)
+        verb = "is" if len(dist) == 1 else "are"
+        if len(dist) == 1 and len(bear) == 1:
+            return f"{d} and {b} are perpendicular"
+        return f"{d} {verb} perpendicular to {b}"
+    names = dist or bear
+    kind = "distance" if dist else "bearing"
+    return f"{kind} edges {' and '.join(names)} lie along one line"
+
+
+def _local_block(
+    formation: Formation, vrow: np.ndarray, edges: Sequence[int], i: int
+) -> np.ndarray:
+    """Rows of ``edges`` restricted to the two columns of agent ``i``."""
+    return np.array([-vrow[k] if formation.edges[k].tail == i else vrow[k] for k in edges])
+
+
+def _block_null(block: np.ndarray, tol: float) -> np.ndarray | None:
+    """Unit null direction of an ``r x 2`` block of rank < 2 (relative tol), else None.
+
+    The sign is fixed by :func:`hetform.geometry.motions.signed`.
+    """
+    _, s, vt = np.linalg.svd(block)
+    if s.size < 2 or s[1] <= tol * s[0]:
+        return signed(vt[-1] / np.linalg.norm(vt[-1]))
+    return None
+
+
+def local_degeneracies(
+    formation: Formation, positions: np.ndarray | None = None, *, rank_tol: float = RANK_TOL
+) -> tuple[DegenerateAgent, ...]:
+    """Agents whose own constraint rows are parallel at this shape (a cheap local diagnosis).
+
+    For each agent ``i``, the rows of its out-edges (``scope="own"``) and of
+    all its edges (``scope="incident"``), restricted to ``i``'s two columns,
+    are tested for rank < 2 (``s_2 <= rank_tol * s_1``) when there are at least
+    two of them.  Parallel rows come from two distance (or two bearing) edges
+    along one line, or a distance edge perpendicular to a bearing edge.  An
+    ``incident`` degeneracy is reported instead of an ``own`` one on the same
+    edges.  Cost ``O(m)``.
+
+    Examples
+    --------
+    >>> from hetform.core.model import make_formation
+    >>> f = make_formation(
+    ...     [("A", "distance", (0, 0)), ("B", "bearing", (2, 0)), ("C", "distance", (1, 0))],
+    ...     [("A", "B"), ("B", "A"), ("C", "A"), ("C", "B")])
+    >>> print(local_degeneracies(f)[0].message)
+    C: distance edges C->A and C->B lie along one line at the target shape, so their rows \
+are parallel: C can move along (0.00, 1.00) without changing any constraint
+    """
+    p = shape_positions(formation, positions)
+    _, _, vrow = edge_rows(formation, p)
+    out: list[list[int]] = [[] for _ in range(formation.n)]
+    inc: list[list[int]] = [[] for _ in range(formation.n)]
+    for k, e in enumerate(formation.edges):
+        out[e.tail].append(k)
+        inc[e.tail].append(k)
+        if e.head != e.tail:
+            inc[e.head].append(k)
+    pure = formation.formation_class in (DISTANCE_ONLY, BEARING_ONLY)
+    found: list[DegenerateAgent] = []
+    for i in range(formation.n):
+        name = formation.agents[i].id
+        for scope, edges in (("incident", inc[i]), ("own", out[i])):
+            if len(edges) < 2 or (scope == "incident" and pure and formation.n <= 2):
+                continue  # (two agents of a pure class: moving one alone is a rotation/scaling)
+            if scope == "own" and edges == inc[i] and found and found[-1].agent == i:
+                continue  # already reported as incident on the same edges
+            null = _block_null(_local_block(formation, vrow, edges, i), rank_tol)
+            if null is None:
+                continue
+            consequence = (
+                f"{name} can move along {format_vector(null)} without changing any constraint"
+                if scope == "incident"
+                else f"{name} cannot fix its position along {format_vector(null)} from its own measurements"
+            )
+            found.append(
+                DegenerateAgent(
+                    agent=i,
+                    edges=tuple(edges),
+                    scope=scope,  # type: ignore[arg-type]
+                    direction=(float(null[0]), float(null[1])),
+                    message=f"{name}: {_edges_phrase(formation, edges)} at the target shape, "
+                    f"so their rows are parallel: {consequence}",
+                )
+            )
+    return tuple(found)
+
+
+def construction_degeneracy(
+    formation: Formation, p: np.ndarray, order: Sequence[int], v: int, rank_tol: float
+) -> DegenerateAgent:
+    """The ``"construction"`` degeneracy of agent ``v``, a singular step of ``order``.
+
+    Its edges to the agents before it in ``order`` have parallel rows in its columns; the
+    direction is their null direction (the x axis if the block is not singular at
+    ``rank_tol``).
+    """
+    pos = {a: k for k, a in enumerate(order)}
+    edges = tuple(
+        k
+        for k, e in enumerate(formation.edges)
+        if v in (e.tail, e.head) and pos[e.head if e.tail == v else e.tail] < pos[v]
+    )
+    _, _, vrow = edge_rows(formation, p)
+    null = _block_null(_local_block(formation, vrow, edges, v), rank_tol)
+    null = np.array([1.0, 0.0]) if null is None else null
+    name = formation.agents[v].id
+    return DegenerateAgent(
+        agent=v,
+        edges=edges,
+        scope="construction",
+        direction=(float(null[0]), float(null[1])),
+        message=f"{name}: {_edges_phrase(formation, edges)} at the target shape, so their rows "
+        f"are parallel: {name} is not fixed along {format_vector(null)} by its edges to the agents "
+        "before it in the construction order",
+    )
