@@ -516,15 +516,23 @@ def as_string(node: Node, what: str) -> tuple[str | None, Finding | None]:
     if node.plain:
         if node.value == "":
             return None, _finding("spec-type", f"{what} is empty; write a string there", node.loc)
-        reading = implicit_reading(node.value)
-        if reading is not None:
-            return None, _finding(
-                "yaml-ambiguous",
-                f"{what}: `{clip(node.value)}` is read as {reading}; "
-                f"quote it: {quoted(clip(node.value))}",
-                node.loc,
-            )
+        ambiguous = _ambiguous(node, f"{what}: `{clip(node.value)}`")
+        if ambiguous is not None:
+            return None, ambiguous
     return node.value, None
+
+
+def _ambiguous(node: Scalar, subject: str) -> Finding | None:
+    """``yaml-ambiguous`` when the plain scalar ``node`` reads as something other than a
+    string in YAML 1.1 or in other readers (``subject`` begins the message), else None."""
+    reading = implicit_reading(node.value)
+    if reading is None:
+        return None
+    return _finding(
+        "yaml-ambiguous",
+        f"{subject} is read as {reading}; quote it: {quoted(clip(node.value))}",
+        node.loc,
+    )
 
 
 def _exponent_form(text: str) -> str:
@@ -722,12 +730,7 @@ def _key_string(node: Node) -> tuple[str | None, Finding | None]:
             node.loc,
         )
     if isinstance(node, Scalar) and node.plain:
-        reading = implicit_reading(node.value)
-        if reading is not None:
-            return None, _finding(
-                "yaml-ambiguous",
-                f"the key `{clip(node.value)}` is read as {reading}; "
-                f"quote it: {quoted(clip(node.value))}",
-                node.loc,
-            )
+        ambiguous = _ambiguous(node, f"the key `{clip(node.value)}`")
+        if ambiguous is not None:
+            return None, ambiguous
     return as_string(node, "a key")
