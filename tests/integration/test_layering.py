@@ -88,6 +88,7 @@ MODULES: dict[str, list[str]] = {
         "synthesis.margins",
         "synthesis.maximize",
         "synthesis.driver",
+        "synthesis.root_locus",
         "synthesis",
     ],
     "nonlinear": [
@@ -113,6 +114,7 @@ MODULES: dict[str, list[str]] = {
         "render.text",
         "render.ci",
         "render.figure",
+        "render.root_locus",
         "render.draw",
         "render",
     ],
