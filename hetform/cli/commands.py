@@ -217,19 +217,38 @@ def gains(
     per_edge: bool = typer.Option(
         False, "--per-edge", help="With --maximize-rate: one gain per edge, not per step."
     ),
+    objective: str = typer.Option(
+        "final",
+        "--objective",
+        metavar="final|worst-step",
+        help="With --maximize-rate: maximise the final formation's decay rate (final) or the "
+        "smallest decay rate of the merged formations after every step (worst-step).",
+    ),
     with_robustness: bool = typer.Option(
         False, "--robustness", help="With --report: append the sensing-mode robustness section."
+    ),
+    plot: Path | None = typer.Option(
+        None,
+        "--plot",
+        help="Root locus of every merge step as DIR/step-<i>.png (merged formations up to "
+        "60 agents); --report embeds them.",
     ),
 ) -> None:
     """Per merge step: exact minimal gain, the paper's bound, gains to use, certificates, margins."""
     if gain_range is not None and not (0 < gain_range[0] < gain_range[1]):
         err("--gain-range needs 0 < LO < HI")
         raise typer.Exit(EXIT_USAGE)
+    if objective not in ("final", "worst-step"):
+        err(f"--objective must be final or worst-step, not {objective!r}")
+        raise typer.Exit(EXIT_USAGE)
+    if objective != "final" and not maximize:
+        err("--objective needs --maximize-rate")
+        raise typer.Exit(EXIT_USAGE)
     require_file(spec)
     prog, cb = progress("gains")
     try:
         with prog:
-            options = GainsOptions(gain_range, min_rate, maximize, per_edge)
+            options = GainsOptions(gain_range, min_rate, maximize, per_edge, objective)
             g = gains_path(spec, options, progress=cb)
     except OSError as exc:
         err(f"{spec}: cannot read: {exc.strerror or exc}")
@@ -238,9 +257,12 @@ def gains(
         sys.stdout.write(render_gains_json([g]))
     else:
         render_gains_text([g], console())
+    pictures = _root_locus_pictures(g, plot) if plot is not None else []
     try:
         if report is not None:
-            md = gains_markdown(g)
+            md = gains_markdown(
+                g, pictures=[(i, os.path.relpath(p, report.resolve().parent)) for i, p in pictures]
+            )
             if with_robustness and g.check.formation is not None:
                 md += _robustness_section(g.check.formation)
             write_text_atomic(md, report)
@@ -256,6 +278,30 @@ def gains(
         err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
     raise typer.Exit(EXIT_OK if g.status == STATUS_CERTIFIED else EXIT_FINDINGS)
+
+
+def _root_locus_pictures(g, folder: Path) -> list[tuple[int, Path]]:  # type: ignore[no-untyped-def]
+    """``gains --plot DIR``: the root locus of every step with a free gain, ``(step, path)``;
+    a note on stderr names the steps skipped for size; exit 2 when DIR cannot be written."""
+    from hetform.render.root_locus import plot_root_loci
+    from hetform.synthesis.root_locus import ROOT_LOCUS_AGENTS, root_loci
+
+    f, res = g.check.formation, g.result
+    if f is None or res is None or g.check.shape is None or g.check.shape.positions is None:
+        err(f"{folder}: no root loci: {g.path} has no synthesis to draw")
+        return []
+    loci, skipped = root_loci(f, g.check.shape.positions, g.check.merge, res)
+    try:
+        paths = plot_root_loci(loci, f, folder)
+    except OSError as exc:
+        err(f"{folder}: cannot write: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+    if skipped:
+        err(
+            f"note: no root locus for step(s) {', '.join(map(str, skipped))}: their merged "
+            f"formations have more than {ROOT_LOCUS_AGENTS} agents"
+        )
+    return [(lc.step, p) for lc, p in zip(loci, paths, strict=True)]
 
 
 @app.command()

@@ -71,6 +71,7 @@ ANALYSIS_RULES: dict[str, str] = {
     "gains-critical-later": "a later step narrows an earlier gain's stable range",
     "gains-no-margins": "no gain margins: the final formation is not stable at these gains",
     "gains-no-analysis": "gains need a rigid formation, a realization and a valid merge order",
+    "gains-maximize-skipped": "--maximize-rate did not run: the formation is too large for its search",
     "gains-margins-skipped": "per-edge gain margins were not computed for edges in a very large block",
 }
 

@@ -6,6 +6,8 @@ Re-exported by :mod:`hetform.render.text`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from hetform import __version__
 from hetform.analyses.check import FileReport, GainsReport
 from hetform.analyses.robustness import SAFE_DEFINITION, RobustnessResult
@@ -30,8 +32,12 @@ from hetform.synthesis import GainsResult, format_intervals
 __all__ = ["gains_markdown", "robustness_markdown"]
 
 
-def gains_markdown(g: GainsReport) -> str:
-    """A stability report a person can read and attach to a design review."""
+def gains_markdown(g: GainsReport, *, pictures: Sequence[tuple[int, str]] = ()) -> str:
+    """A stability report a person can read and attach to a design review.
+
+    ``pictures``: ``(step, path)`` of root-locus pictures (``gains --plot``), embedded in a
+    "Root loci" section with paths as given (relative to the report's folder).
+    """
     res, f = g.result, g.check.formation
     out: list[str] = []
     name = g.check.name or g.path
@@ -47,7 +53,22 @@ def gains_markdown(g: GainsReport) -> str:
     if res.final is not None:
         _final_section(out, res, res.final, f, lo, hi)
     _gains_section(out, g, res, f)
+    if pictures:
+        _root_locus_section(out, pictures)
     return "\n".join(out) + "\n"
+
+
+def _root_locus_section(out: list[str], pictures: Sequence[tuple[int, str]]) -> None:
+    """Append the "Root loci" section: one embedded picture per step."""
+    out.append("\n## Root loci\n")
+    out.append(
+        "Left: the eigenvalues of each merged formation (trivial motions removed) as the step's "
+        "gain k sweeps the search range, coloured by log10 k; the chosen gain's eigenvalues are "
+        "circled. Right: the spectral abscissa against k, the stabilizing intervals shaded; the "
+        "formation is stable where the curve is below 0.\n"
+    )
+    for step, path in pictures:
+        out.append(f"### Step {step}\n\n![root locus of step {step}]({path})\n")
 
 
 def _formation_section(out: list[str], rep: FileReport, f: Formation) -> None:
@@ -139,9 +160,15 @@ def _final_section(
     for mode in fin.slowest_modes[:2]:
         out.append(f"- mode: {mode.description}")
     if res.maximize is not None:
+        mx = res.maximize
+        worst = mx.get("worst_step_rate")
         out.append(
-            f"- maximize-rate: rate {res.maximize.get('rate', 0):.6g} "
-            f"(before: {short_number(res.spec_rate)}); {res.maximize.get('method')}"
+            f"- maximize-rate (objective {mx.get('objective_kind', 'final')}): rate "
+            f"{mx.get('rate', 0):.6g} (before: {short_number(res.spec_rate)}); worst step "
+            f"{mx.get('worst_step', '-')} rate "
+            f"{short_number(worst if isinstance(worst, float) else None)}; "
+            f"{mx.get('evaluations', 0)} evaluations, {mx.get('seconds', 0):.3g} s; "
+            f"{mx.get('method')}"
         )
     out.append("\n### Gain margins (each gain varied alone, the others fixed)\n")
     out.append("| edge(s) | gain | final formation stable for | at its own step | |")

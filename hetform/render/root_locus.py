@@ -26,7 +26,6 @@ from hetform.render.figure import (
 )
 from hetform.synthesis.root_locus import RootLocus
 
-
 #: The complex-plane panel spans this many times the largest eigenvalue modulus at the chosen
 #: gain (the branches that large gains send far into the left half-plane are cut off).
 ZOOM = 1.6

@@ -239,10 +239,16 @@ def _final_text(g: GainsReport, console: Console) -> None:
             "slowest mode: " + fin.slowest_modes[0].description, highlight=False, markup=False
         )
     if res.maximize is not None:
+        mx = res.maximize
+        worst, before = mx.get("worst_step_rate"), mx.get("worst_step_rate_before")
         console.print(
-            f"maximize-rate: rate {res.maximize.get('rate', 0):.6g} (the spec's/default "
-            f"gains give {short_number(res.spec_rate)}); {res.maximize.get('method')}; "
-            f"{res.maximize.get('note', '')}",
+            f"maximize-rate (objective {mx.get('objective_kind', 'final')}): rate "
+            f"{mx.get('rate', 0):.6g} (the spec's/default gains give "
+            f"{short_number(res.spec_rate)}); worst step {mx.get('worst_step', '-')} rate "
+            f"{short_number(worst if isinstance(worst, float) else None)} (before: "
+            f"{short_number(before if isinstance(before, float) else None)}); "
+            f"{mx.get('evaluations', 0)} evaluations, {mx.get('seconds', 0):.3g} s; "
+            f"{mx.get('method')}; {mx.get('note', '')}",
             highlight=False,
             markup=False,
         )

@@ -20,7 +20,7 @@ from hetform.synthesis import findings, settings
 from hetform.synthesis.components import BlockCache, ComponentTracker, GainView
 from hetform.synthesis.findings import degenerate_step
 from hetform.synthesis.margins import final_abscissa, gain_margins
-from hetform.synthesis.maximize import maximize_rate
+from hetform.synthesis.maximize import free_variables, maximize_rate
 from hetform.synthesis.paper import paper_condition
 from hetform.synthesis.pencil import Pencil
 from hetform.synthesis.results import (
@@ -167,7 +167,9 @@ def synthesize(
             tick(si)
         run.steps.append(_step(run, si, st))
     tick(len(merge.steps))
-    final, spec_rate, maxinfo = _final(run, merge, opts.maximize_rate, opts.per_edge)
+    final, spec_rate, maxinfo = _final(
+        run, merge, opts.maximize_rate, opts.per_edge, opts.objective
+    )
     marg = _final_margins(run, merge, final, opts.per_edge) if margins else []
     tick(total)
     return GainsResult(
@@ -405,37 +407,54 @@ def _paper(
 
 
 def _final(
-    run: _Run, merge: MergeResult, maximize: bool, per_edge: bool
+    run: _Run, merge: MergeResult, maximize: bool, per_edge: bool, objective: str = "final"
 ) -> tuple[Stability | None, float | None, dict[str, object] | None]:
     """The final formation's verdict ``(stability, spec rate, maximize info)``; with
-    ``maximize`` the free gains are first chosen for the largest decay rate and every step
+    ``maximize`` the free gains are first chosen for the largest decay rate (``objective``:
+    the final formation's, or the worst over the merged formations) and every step
     re-certified with them."""
     f, target, unit = run.formation, run.target, run.unit
     if not (f.m and all(g is not None for g in run.gains)):
         return None, None, None
     spec_rate = maxinfo = None
+    variables = len(free_variables(f, merge, per_edge))
+    if maximize and (f.n > settings.MAXIMIZE_AGENTS or variables > settings.MAXIMIZE_VARIABLES):
+        run.findings.append(findings.maximize_skipped(f.n, variables))
+        maximize = False
     if maximize:
         start = run.spec_gains if all(g is not None for g in run.spec_gains) else run.gains
         spec_rate = -final_abscissa(f, target, unit, np.array(start, float))
+        before = _worst_step(run.steps)
         maxinfo, run.gains = maximize_rate(
-            f, target, unit, merge, run.gains, run.lo, run.hi, per_edge
+            f, target, unit, merge, run.gains, run.lo, run.hi, per_edge, objective
         )
         maxinfo["note"] = (
             "the per-step stabilizing intervals were computed with the gains chosen before "
             "maximizing; every step was re-certified with the maximizing gains"
         )
         _recertify(run, merge)
+        after = _worst_step(run.steps)
+        # the worst merged formation, from the steps re-certified at the returned gains
+        # (before: the steps as synthesized, with the gains chosen before maximizing)
+        maxinfo["worst_step"] = None if after is None else after[0]
+        maxinfo["worst_step_rate"] = None if after is None else after[1]
+        maxinfo["worst_step_rate_before"] = None if before is None else before[1]
     final = stability(f, target, np.array(run.gains, dtype=float))
     if maxinfo is not None and final.rate is not None:
         # The reported optimum is the final formation's own rate at the returned gains
-        # (what a user recomputes), not the search's objective value: at an optimum the
-        # rightmost eigenvalues coalesce, where two computations of the abscissa differ by
-        # (eps ||A||)^(1/p) for a p-fold cluster -- well above the last bits.
-        maxinfo["objective"] = maxinfo["rate"]
+        # (what a user recomputes), not the search's objective value (``objective``): at an
+        # optimum the rightmost eigenvalues coalesce, where two computations of the abscissa
+        # differ by (eps ||A||)^(1/p) for a p-fold cluster -- well above the last bits.
         maxinfo["rate"] = float(final.rate)
     if not final.certified:
         run.findings.append(findings.final_not_certified(final.reasons))
     return final, spec_rate, maxinfo
+
+
+def _worst_step(steps: Sequence[StepGains]) -> tuple[int, float] | None:
+    """``(index, rate)`` of the slowest merged formation among ``steps`` (None: none known)."""
+    known = [(s.index, -s.spectral_abscissa) for s in steps if s.spectral_abscissa is not None]
+    return min(known, key=lambda x: x[1]) if known else None
 
 
 def _recertify(run: _Run, merge: MergeResult) -> None:
@@ -450,7 +469,7 @@ def _recertify(run: _Run, merge: MergeResult) -> None:
             spectral_abscissa=r.spectral_abscissa,
             certified=r.certified,
         )
-        for s, r in zip(run.steps, recheck)
+        for s, r in zip(run.steps, recheck, strict=True)
     ]
     run.findings.extend(
         findings.unstable_with_maximizing(run.formation, s) for s in run.steps if not s.certified

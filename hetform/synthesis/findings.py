@@ -161,6 +161,17 @@ def no_margins() -> Finding:
     )
 
 
+def maximize_skipped(agents: int, variables: int) -> Finding:
+    return Finding(
+        "gains-maximize-skipped",
+        "info",
+        f"--maximize-rate did not run: {agents} agents and {variables} free gain variables, "
+        f"above its limits of {settings.MAXIMIZE_AGENTS} agents and "
+        f"{settings.MAXIMIZE_VARIABLES} variables (a dense eigenvalue problem per evaluation, "
+        "tens of thousands of evaluations); the gains chosen per step are kept",
+    )
+
+
 def margins_skipped(count: int) -> Finding:
     return Finding(
         "gains-margins-skipped",

@@ -9,6 +9,9 @@ from hetform.dynamics import (
     Stability,
 )
 
+#: The rates ``hetform gains --maximize-rate`` can maximise (:attr:`GainsOptions.objective`).
+OBJECTIVES = ("final", "worst-step")
+
 
 @dataclass(frozen=True)
 class GainsOptions:
@@ -16,14 +19,24 @@ class GainsOptions:
 
     ``gain_range`` and ``min_rate`` override the spec's ``design:`` section
     (:attr:`hetform.core.model.Formation.design_targets`) when given; ``maximize_rate`` chooses
-    the free gains for the largest final decay rate, per step group or, with ``per_edge``,
-    per edge.  One value, passed from the command line to :func:`synthesize` unchanged.
+    the free gains for the largest decay rate, per step group or, with ``per_edge``,
+    per edge; ``objective`` says which rate: ``"final"`` (the final formation's) or
+    ``"worst-step"`` (the smallest over the merged formations after every step,
+    :mod:`hetform.synthesis.maximize`).  One value, passed from the command line to
+    :func:`synthesize` unchanged.
     """
 
     gain_range: tuple[float, float] | None = None
     min_rate: float | None = None
     maximize_rate: bool = False
     per_edge: bool = False
+    objective: str = "final"
+
+    def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise ValueError(
+                f"objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}"
+            )
 
 
 @dataclass(frozen=True)

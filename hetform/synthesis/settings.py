@@ -77,3 +77,11 @@ POLISH_BRACKET = 1e-2
 #: The rank-1 margin test reuses a block's eigendecomposition for another edge of the
 #: same block when the two assembled final matrices agree to this relative precision.
 RANK1_REUSE_RTOL = 1e-12
+#: ``--maximize-rate`` runs its global search only when the largest merged formation it
+#: evaluates has at most this many agents and there are at most this many free variables:
+#: each of up to ``maximize.MAX_EVALUATIONS`` evaluations is a dense eigenvalue problem of
+#: ``2n`` coordinates, and a generation holds ``DE_POPSIZE x variables`` of those matrices
+#: (60 agents, 60 variables: about 1 GB for one generation's matrices); beyond it a
+#: ``gains-maximize-skipped`` info says so and the gains chosen per step stay.
+MAXIMIZE_AGENTS = 60
+MAXIMIZE_VARIABLES = 60

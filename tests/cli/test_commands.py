@@ -521,3 +521,24 @@ def test_gains_json_reports_block_size_and_method(tmp_path):
         for s in steps
         if s["block_size"] <= syn.settings.FAST_BLOCK
     )
+
+
+def test_gains_plot_writes_a_root_locus_per_step_and_the_report_embeds_them(tmp_path):
+    import re
+
+    loci, report = tmp_path / "out" / "loci", tmp_path / "out" / "review.md"
+    r = invoke("gains", SPECS_DIR / "six-agents.yaml", "--plot", loci, "--report", report)
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in loci.iterdir()) == [f"step-{i}.png" for i in range(5)]
+    links = re.findall(r"!\[root locus of step (\d+)\]\(([^)]+)\)", report.read_text())
+    assert [int(i) for i, _ in links] == list(range(5))
+    for _, link in links:  # relative to the report's folder, and there
+        assert (report.parent / link).is_file()
+
+
+def test_gains_plot_into_a_file_is_a_usage_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = invoke("gains", SPECS_DIR / "triangle.yaml", "--plot", blocker / "loci")
+    assert r.exit_code == 2
+    assert "cannot write" in _flat(r.stderr)
