@@ -80,7 +80,7 @@ def _eigenvalue_panel(ax, locus: RootLocus, norm, cmap) -> None:  # type: ignore
         gid="locus",
     )  # fmt: skip
     if locus.chosen is not None:
-        i = int(np.argmin(np.abs(np.log(locus.gains / locus.chosen))))
+        i = locus.chosen_index
         ax.scatter(
             lam[i].real, lam[i].imag, s=36, facecolors="none", edgecolors="crimson", lw=1.2,
             zorder=3, gid="chosen", label=f"k = {locus.chosen:.4g} (chosen)",
@@ -100,11 +100,7 @@ def _zoom(ax, locus: RootLocus) -> None:  # type: ignore[no-untyped-def]
     lam = locus.eigenvalues
     if lam.size == 0:
         return
-    i = (
-        int(np.argmin(np.abs(np.log(locus.gains / locus.chosen))))
-        if locus.chosen is not None
-        else len(locus.gains) // 2
-    )
+    i = locus.chosen_index
     r = ZOOM * float(np.max(np.abs(lam[i]))) or 1.0
     outside = int(np.sum((np.abs(lam.real) > r) | (np.abs(lam.imag) > r)))
     ax.set_xlim(-r, 0.2 * r)

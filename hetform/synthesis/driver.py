@@ -417,10 +417,11 @@ def _final(
     if not (f.m and all(g is not None for g in run.gains)):
         return None, None, None
     spec_rate = maxinfo = None
-    variables = len(free_variables(f, merge, per_edge))
-    if maximize and (f.n > settings.MAXIMIZE_AGENTS or variables > settings.MAXIMIZE_VARIABLES):
-        run.findings.append(findings.maximize_skipped(f.n, variables))
-        maximize = False
+    if maximize:
+        variables = len(free_variables(f, merge, per_edge))
+        if f.n > settings.MAXIMIZE_AGENTS or variables > settings.MAXIMIZE_VARIABLES:
+            run.findings.append(findings.maximize_skipped(f.n, variables))
+            maximize = False
     if maximize:
         start = run.spec_gains if all(g is not None for g in run.spec_gains) else run.gains
         spec_rate = -final_abscissa(f, target, unit, np.array(start, float))

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hetform.core.model import DISTANCE, Formation, make_formation
+from hetform.core.model import Formation
 from hetform.dynamics import reduced_matrix
 from hetform.geometry.structure import MergeResult
 from hetform.synthesis.results import GainsResult, Interval, StepGains
@@ -54,30 +54,24 @@ class RootLocus:
     intervals: tuple[Interval, ...]
     search_range: tuple[float, float]
 
+    @property
+    def chosen_index(self) -> int:
+        """The sweep's index of the chosen gain (it is swept), or of the middle gain."""
+        if self.chosen is None:
+            return len(self.gains) // 2
+        return int(np.argmin(np.abs(np.log(self.gains / self.chosen))))
+
 
 def merged_formation(
-    formation: Formation,
-    target: np.ndarray,
-    merge: MergeResult,
-    step: int,
-    gains: Sequence[float | None],
+    formation: Formation, target: np.ndarray, merge: MergeResult, step: int
 ) -> tuple[Formation, np.ndarray, dict[int, int]]:
-    """The formation merged after ``step``: its agents (in merge order), the edges among them
-    with ``gains`` (None where unknown), its target positions, and the map edge index in
-    ``formation`` -> edge index in the merged formation."""
-    placed = [a for s in merge.steps[: step + 1] for a in s.agents]
-    index = {a: i for i, a in enumerate(placed)}
-    agents = [(formation.ids[a], formation.agents[a].sensing, tuple(target[a])) for a in placed]
-    edges: list[tuple[str, str, object, float | None]] = []
-    emap: dict[int, int] = {}
-    for k, e in enumerate(formation.edges):
-        if e.tail in index and e.head in index:
-            value = e.distance if e.kind == DISTANCE else e.bearing
-            emap[k] = len(edges)
-            g = gains[k]
-            edges.append((formation.ids[e.tail], formation.ids[e.head], value, g))
-    sub = make_formation(agents, edges, name=f"{formation.name} after step {step}")
-    return sub, np.asarray(target, dtype=float)[placed], emap
+    """The formation merged after ``step`` (:meth:`Formation.sub` on the agents of steps
+    ``0..step``), its target positions, and the map edge index in ``formation`` -> edge index
+    in the merged formation."""
+    sub, keep = formation.sub(a for s in merge.steps[: step + 1] for a in s.agents)
+    inside = set(keep)
+    kept = [k for k, e in enumerate(formation.edges) if e.tail in inside and e.head in inside]
+    return sub, np.asarray(target, dtype=float)[keep], {k: i for i, k in enumerate(kept)}
 
 
 def _sweep(lo: float, hi: float, extra: Sequence[float], points: int) -> np.ndarray:
@@ -95,15 +89,17 @@ def step_root_locus(
     *,
     points: int = ROOT_LOCUS_POINTS,
 ) -> RootLocus | None:
-    """The root locus of ``step`` (None when it has no free gain: nothing to sweep)."""
+    """The root locus of ``step`` (None when it has no free gain, or some gain of its merged
+    formation is unknown: nothing to sweep)."""
     if not step.free_edges:
         return None
     lo, hi = result.search_range
-    base = [float(g) if g is not None else 1.0 for g in result.gains]
-    sub, pos, emap = merged_formation(formation, target, merge, step.index, base)
+    sub, pos, emap = merged_formation(formation, target, merge, step.index)
     ends = [x for iv in step.stabilizing_intervals for x in (iv.low, iv.high) if x is not None]
     ks = _sweep(lo, hi, [*ends, *([step.gain] if step.gain is not None else [])], points)
-    g = np.array([e.gain for e in sub.edges], dtype=float)
+    if any(result.gains[k] is None for k in emap):
+        return None  # an earlier step has no gain: there is no merged formation to sweep
+    g = np.array([float(result.gains[k]) for k in emap])  # type: ignore[arg-type]
     rows = []
     for k in ks:
         for e, w in zip(step.free_edges, step.weights, strict=True):

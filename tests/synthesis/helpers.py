@@ -296,3 +296,14 @@ def _two_schur_pencils():
     other = syn.pencil.SchurPencil.make(A0, A1, 2.0)
     assert pe is not None and other is not None
     return A0, A1, pe, other
+
+
+def merged_rate(f, target, merge, step, gains):
+    """Decay rate of the formation merged after ``step`` (the agents of steps 0..step and the
+    edges among them) at ``gains`` (one per edge of ``f``): :meth:`Formation.sub` and
+    :func:`hetform.dynamics.stability`, not the synthesis code."""
+    sub, keep = f.sub(a for s in merge.steps[: step + 1] for a in s.agents)
+    inside = set(keep)
+    idx = [k for k, e in enumerate(f.edges) if e.tail in inside and e.head in inside]
+    g = np.asarray(gains, dtype=float)[idx]
+    return float(stability(sub, np.asarray(target)[keep], g, certify=False, n_modes=0).rate)

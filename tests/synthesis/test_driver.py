@@ -48,6 +48,7 @@ from tests.synthesis.helpers import (
     _unit,
     _verdict,
     _well,
+    merged_rate,
 )
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -714,23 +715,12 @@ def test_progress_is_reported_per_merge_step_then_for_the_final_formation():
 
 # ---------------------------------------------------------------- min-rate (issue 19, part 2)
 def _prefix_rate(formation, target, merge, step: int, gains, k: float) -> float:
-    """Decay rate of the formation merged after ``step`` (agents of steps 0..step, the edges
-    among them) with the earlier steps' ``gains`` and ``k`` on the step's new edges: built
-    with make_formation and analysed by dynamics.stability -- not by the synthesis code."""
-    from hetform.core.model import make_formation
-    from hetform.dynamics import stability
-
-    placed = [a for s in merge.steps[: step + 1] for a in s.agents]
-    new = set(merge.steps[step].edges)
-    index = {a: i for i, a in enumerate(placed)}
-    agents = [(formation.ids[a], formation.agents[a].sensing, tuple(target[a])) for a in placed]
-    edges = []
-    for k_e, e in enumerate(formation.edges):
-        if e.tail in index and e.head in index:
-            g = k if k_e in new else gains[k_e]
-            edges.append((formation.ids[e.tail], formation.ids[e.head], None, g))
-    sub = make_formation(agents, edges)
-    return float(stability(sub, target[placed], [e.gain for e in sub.edges]).rate)
+    """Decay rate of the formation merged after ``step`` with the earlier steps' ``gains`` and
+    ``k`` on the step's new edges (:func:`tests.synthesis.helpers.merged_rate`)."""
+    g = [float(x) for x in gains]
+    for e in merge.steps[step].edges:
+        g[e] = k
+    return merged_rate(formation, target, merge, step, g)
 
 
 @pytest.mark.parametrize(

@@ -24,7 +24,15 @@ from hetform.dynamics import reduced_matrix, stability
 from hetform.geometry.structure import merge_order
 from hetform.io.spec import load_spec
 from hetform.synthesis import GainsOptions, synthesize
-from tests.synthesis.helpers import HI, LO, _certified_grown, _coleader_case, _known, _run
+from tests.synthesis.helpers import (
+    HI,
+    LO,
+    _certified_grown,
+    _coleader_case,
+    _known,
+    _run,
+    merged_rate,
+)
 
 SIX = Path(__file__).resolve().parents[2] / "specs" / "six-agents-no-gains.yaml"
 #: The decay rate the old search (coordinate search + Nelder-Mead) stopped at (issue 19).
@@ -255,14 +263,7 @@ def test_six_agents_per_edge_is_within_two_percent_of_a_global_reference():
 def _prefix_rates(f, p, merge, gains):
     """Decay rate of every merged formation (agents after steps 0..t, edges among them),
     recomputed by :func:`stability` on the sub-formation."""
-    out, placed = [], []
-    for st in merge.steps:
-        placed = placed + list(st.agents)
-        sub, keep = f.sub(placed)
-        ks = set(keep)
-        eidx = [k for k, e in enumerate(f.edges) if e.tail in ks and e.head in ks]
-        out.append(stability(sub, p[keep], np.array(gains)[eidx], certify=False, n_modes=0).rate)
-    return out
+    return [merged_rate(f, p, merge, t, gains) for t in range(len(merge.steps))]
 
 
 @pytest.mark.parametrize(("n", "seed", "per_edge"), [(5, 19, False), (4, 4, True)])
