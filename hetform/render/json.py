@@ -545,6 +545,11 @@ def gains_report_dict(g: GainsReport) -> dict[str, object]:
             "edges": [key(f.edges[k]) for k in s.edges],
             "exact_min_gain": _num(s.exact_min_gain),
             "min_gain_status": s.min_gain_status,
+            "min_gain_reason": s.min_gain_reason,
+            "min_gain_order": s.min_gain_order,
+            "min_gain_coefficients": [
+                [_num(c.real), _num(c.imag)] for c in s.min_gain_coefficients
+            ],
             "stabilizing_intervals": [_iv(i) for i in s.stabilizing_intervals],
             "paper_condition": document(s.paper),
             "paper_bound": _num(s.paper.bound),

@@ -114,8 +114,9 @@ def _merge_section(out: list[str], g: GainsReport, res: GainsResult, lo: float, 
         """
 - **exact k\\***: the infimum of the gains k that make the merged formation locally
   exponentially stable, from root-finding on the spectral abscissa (interval ends refined to
-  relative precision {rtol:g}). "0" means stable at the bottom of the range and, to
-  first order, as k -> 0.
+  relative precision {rtol:g}). "0" means stable on all of (0, bottom of the range): as
+  k -> 0 by the small-gain expansion (first or second order; the reason is listed below the
+  table) and below the range by the crossings (docs/theory.md 8.4).
 - **Lemma 4 (paper)**: the gains for which the paper's sufficient condition
   2 lambda_min(A+A^T) > |B+C^T|^2 lambda_max(D^-1) holds on the actual blocks (coordinates
   relative to the anchor agent); "n/a" when its hypothesis (A+A^T > 0, D > 0) fails.
@@ -125,6 +126,9 @@ def _merge_section(out: list[str], g: GainsReport, res: GainsResult, lo: float, 
 """.format(rtol=res.tolerances.get("root_rtol", 0))
     )
     for s in res.steps:
+        if s.min_gain_status in ("zero", "below-range") or s.min_gain_order is not None:
+            what = "undecided" if s.exact_min_gain is None else f"= {s.exact_min_gain:.4g}"
+            out.append(f"- step {s.index}: k* {what} — {s.min_gain_reason}")
         if s.notes:
             out += [f"- step {s.index}: {n}" for n in s.notes]
 

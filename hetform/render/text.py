@@ -34,7 +34,7 @@ from hetform.render.cells import (
     yes_no,
 )
 from hetform.render.markdown import gains_markdown, robustness_markdown  # noqa: F401 -- re-exported
-from hetform.synthesis import format_intervals
+from hetform.synthesis import GainsResult, StepGains, format_intervals
 
 _STATUS_STYLE = {STATUS_CERTIFIED: "bold green", STATUS_FAILED: "bold red", "error": "bold red"}
 _SEV_STYLE = {"error": "red", "warning": "yellow", "info": "cyan"}
@@ -207,9 +207,35 @@ def render_gains_text(reports: Sequence[GainsReport], console: Console) -> None:
                 for row in rows:
                     t.add_row(*[row[c] for c in cols])
                 console.print(t)
+            _small_gain_text(res, console)
             if res.final is not None:
                 _final_text(g, console)
         print_findings(console, g.path, g.findings)
+
+
+#: At most this many steps' small-gain reasons in the text report (all of them in JSON).
+SMALL_GAIN_LINES = 8
+
+
+def _small_gain_text(res: GainsResult, console: Console) -> None:
+    """Why k* is 0 (or undecided, or below the range) where the small-gain expansion decided it."""
+    picked = [s for s in res.steps if s.min_gain_reason and _expansion_decided(s)]
+    for s in picked[:SMALL_GAIN_LINES]:
+        what = "undecided" if s.exact_min_gain is None else f"= {s.exact_min_gain:.4g}"
+        console.print(
+            f"step {s.index}: k* {what} — {s.min_gain_reason}", highlight=False, markup=False
+        )
+    if len(picked) > SMALL_GAIN_LINES:
+        console.print(
+            f"... and {len(picked) - SMALL_GAIN_LINES} more steps (min_gain_reason in --format json)",
+            highlight=False, markup=False,
+        )  # fmt: skip
+
+
+def _expansion_decided(s: StepGains) -> bool:
+    """Whether the step's k* is about small gains: 0, undecided, or a low end below the range
+    found because the expansion says small gains are unstable."""
+    return s.min_gain_order is not None or s.min_gain_status in ("zero", "below-range")
 
 
 def _final_text(g: GainsReport, console: Console) -> None:

@@ -18,7 +18,7 @@ from hetform.dynamics import (
 from hetform.geometry.structure import MergeResult, MergeStep
 from hetform.synthesis import findings, settings
 from hetform.synthesis.components import BlockCache, ComponentTracker, GainView
-from hetform.synthesis.findings import degenerate_step
+from hetform.synthesis.findings import degenerate_step, format_intervals
 from hetform.synthesis.margins import final_abscissa, gain_margins
 from hetform.synthesis.maximize import free_variables, maximize_rate
 from hetform.synthesis.paper import paper_condition
@@ -240,7 +240,8 @@ def _step(run: _Run, si: int, st: MergeStep) -> StepGains:
     k_ref = run.ref if missing else float(gains[new[0]])  # type: ignore[arg-type]
     found = sysm.stabilizing_set(0.0, lo, hi, k_ref)
     intervals = found.intervals
-    status, kmin = _min_gain(sysm, st, intervals, lo, notes)
+    status, kmin, why_kmin, kmin_order = _min_gain(sysm, st, intervals, lo, notes)
+    kmin_coefficients = sysm.small_gain().leading if kmin_order is not None else ()
     if st.case == "unilateral" and not intervals and sysm.alpha_const >= 0:
         notes.append(
             "the formation before this step is not stable; a unilateral step cannot change that"
@@ -277,6 +278,9 @@ def _step(run: _Run, si: int, st: MergeStep) -> StepGains:
         stabilizing_intervals=tuple(intervals),
         exact_min_gain=kmin,
         min_gain_status=status,
+        min_gain_reason=why_kmin,
+        min_gain_order=kmin_order,
+        min_gain_coefficients=kmin_coefficients,
         paper=paper,
         gain=gk,
         gain_source=source,
@@ -293,21 +297,85 @@ def _step(run: _Run, si: int, st: MergeStep) -> StepGains:
 
 def _min_gain(
     sysm: StepSystem, st: MergeStep, intervals: Sequence[Interval], lo: float, notes: list[str]
-) -> tuple[str, float | None]:
-    """``(min_gain_status, exact minimal gain)`` of a step (see :class:`StepGains`)."""
+) -> tuple[str, float | None, str, int | None]:
+    """``(min_gain_status, exact minimal gain, why, small-gain order)`` of a step (see
+    :class:`StepGains`; the order when the small-gain expansion decided, else None).
+
+    When the first interval reaches the bottom ``lo`` of the range: ``zero`` when the step
+    is stable on all of ``(0, lo)`` (:meth:`StepSystem.stable_below`); when it is unstable for
+    small gains (:meth:`StepSystem.small_gain` False) the interval's positive low end, looked
+    for down to ``lo *`` :data:`settings.LOW_END_SEARCH` (status ``boundary``); else
+    ``below-range``.
+    """
     if not intervals:
-        return "none", None
+        return "none", None, "no stabilizing gain in the search range", None
     if intervals[0].low is not None:
-        return "boundary", intervals[0].low
+        return "boundary", intervals[0].low, "the low end of the first stabilizing interval", None
+    if st.case == "unilateral" and len(st.agents) == 1 and sysm.stable_below(lo):
+        notes.append(
+            "unilateral: the joining agent's block -k sum_e M_e decouples and "
+            "is stable for every k > 0 (Proposition 3)"
+        )
+    if sysm.scale_invariant():
+        return (
+            "zero",
+            0.0,
+            (
+                "every block the step changes is k A1 (no gain-independent part): its eigenvalues "
+                "are k eig(A1), stable at every k > 0"
+            ),
+            None,
+        )
+    sg = sysm.small_gain()
+    tail = lo * settings.BELOW_RANGE
     if sysm.stable_below(lo):
-        # stable at the bottom of the range and, to first order, for every smaller k
-        if st.case == "unilateral" and len(st.agents) == 1:
-            notes.append(
-                "unilateral: the joining agent's block -k sum_e M_e decouples and "
-                "is stable for every k > 0 (Proposition 3)"
-            )
-        return "zero", 0.0
-    return "below-range", None
+        return (
+            "zero",
+            0.0,
+            (f"{sg.reason}; no eigenvalue crosses the imaginary axis in [{tail:.3g}, {lo:.3g}]"),
+            sg.order,
+        )
+    if sg.verdict is None:
+        return "below-range", None, f"small gains not decided: {sg.reason}", sg.order
+    bottom = lo * settings.LOW_END_SEARCH
+    below = sysm.below_range(bottom, lo)
+    reaching = below[-1] if below and below[-1].high is None else None
+    if sg.verdict is False and reaching is not None and reaching.low is not None:
+        return (
+            "boundary",
+            reaching.low,
+            (
+                f"unstable for small gains ({sg.reason}): the stabilizing interval that reaches "
+                "the bottom of the range starts below it"
+            ),
+            sg.order,
+        )
+    if (
+        sg.verdict
+        and reaching is not None
+        and below[0].low is None
+        and sysm.expansion_holds(bottom)
+    ):
+        gaps = ", ".join(f"({a.high:.6g}, {b.low:.6g})" for a, b in zip(below[:-1], below[1:]))
+        return (
+            "zero",
+            0.0,
+            (
+                f"{sg.reason}; below the range A(k) is unstable on {gaps} and stable on the rest "
+                f"of [{bottom:.3g}, {lo:.3g}]"
+            ),
+            sg.order,
+        )
+    return (
+        "below-range",
+        None,
+        (
+            f"{sg.reason}, but below the range [{bottom:.3g}, {lo:.3g}] the stable gains found "
+            f"({format_intervals(below, bottom, lo) if below else 'none'}) do not join the range "
+            "to that expansion"
+        ),
+        sg.order,
+    )
 
 
 def _rate_target(

@@ -23,6 +23,14 @@ from hetform.dynamics import (
     quasi_triangular_split,
 )
 from hetform.synthesis import settings
+from hetform.synthesis.small_gain import (
+    FIRST_RTOL,
+    SEMISIMPLE_COND,
+    STABLE_RTOL,
+    SmallGain,
+    describe_branches,
+    format_complex,
+)
 from hetform.synthesis.spectra import (
     low_rank,
     lu_if_conditioned,
@@ -256,8 +264,8 @@ class Pencil:
                         out.append((k_r + d, w))
         return out
 
-    def first_order_at_zero(self) -> bool | None:
-        """:meth:`StepSystem.stable_as_k_to_zero` for this block, with the null spaces from the decomposition.
+    def first_order_at_zero(self) -> SmallGain | None:
+        """:func:`~hetform.synthesis.small_gain.small_gain` of this block to first order, with the null spaces from the decomposition.
 
         ``A0 = A(k_r) - k_r U W``: ``A0 x = 0`` iff ``x = k_r A(k_r)^-1 U c`` with
         ``(I + k_r G(0)) c = 0``, so when ``I + k_r G(0) = 0`` (tested) the null spaces
@@ -289,17 +297,20 @@ class Pencil:
         small = np.abs(w) <= 1e-10 * scale
         if int(np.sum(small)) != q:
             return None
-        if np.any(w.real[~small] >= -1e-12 * scale):
-            return False
+        if np.any(w.real[~small] >= -STABLE_RTOL * scale):
+            top = complex(w[~small][np.argmax(w.real[~small])])
+            if top.real <= STABLE_RTOL * scale:
+                return None  # on the imaginary axis: the dense analysis says so
+            return SmallGain(False, 0, (top,), f"A(0) has the eigenvalue {format_complex(top)}")
         Gm = Yt @ X
-        if np.linalg.cond(Gm) > 1e8:
+        if np.linalg.cond(Gm) > SEMISIMPLE_COND:
             return None
-        lam1 = np.linalg.eigvals(np.linalg.solve(Gm, Yt @ A1 @ X)).real
-        if np.any(lam1 > 1e-9 * scale):
-            return False
-        if np.any(lam1 >= -1e-9 * scale):
-            return None
-        return True
+        mu = tuple(complex(m) for m in np.linalg.eigvals(np.linalg.solve(Gm, Yt @ A1 @ X)))
+        re = np.array([m.real for m in mu])
+        if np.any(np.abs(re) <= FIRST_RTOL * scale):
+            return None  # a coefficient on the axis: the dense analysis goes to second order
+        verdict = not np.any(re > 0)
+        return SmallGain(verdict, 1, mu, describe_branches("first", mu, "k"), mu)
 
     def _spectrum0_value(self) -> np.ndarray:
         """``eigvals(A0)``: the worker's (:meth:`prefetch`) when it has started it, else

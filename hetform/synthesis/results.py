@@ -86,10 +86,12 @@ class StepGains:
     weights: tuple[float, ...]
     stabilizing_intervals: tuple[Interval, ...]
     exact_min_gain: float | None
-    #: ``boundary``: k* is the low end of the first stabilizing interval; ``zero``: stable
-    #: at the bottom of the range and, to first order, as k -> 0+ (k* = 0); ``below-range``:
-    #: stable at the bottom of the range, smaller k undecided; ``none``: no stabilizing k in
-    #: the range; ``fixed``: the step adds no edge.
+    #: ``boundary``: k* is the low end of the first stabilizing interval (below the range
+    #: when the step is unstable for small gains and stable at the bottom of the range);
+    #: ``zero``: stable on all of (0, bottom of the range) (k* = 0, decided by the small-gain
+    #: expansion of :mod:`hetform.synthesis.small_gain` and the crossings below the range);
+    #: ``below-range``: stable at the bottom of the range, smaller k undecided; ``none``: no
+    #: stabilizing k in the range; ``fixed``: the step adds no edge.
     min_gain_status: str
     paper: PaperCondition
     gain: float | None
@@ -101,6 +103,13 @@ class StepGains:
     best_rate: float | None = None
     best_rate_gain: float | None = None
     notes: tuple[str, ...] = ()
+    #: Why ``exact_min_gain`` is what it is (the small-gain order and coefficients for ``zero``).
+    min_gain_reason: str = ""
+    #: The order of the small-gain expansion (:mod:`hetform.synthesis.small_gain`: 0, 1 or 2)
+    #: when it decided ``exact_min_gain`` (``zero``, or a low end below the range), else None.
+    min_gain_order: int | None = None
+    #: The expansion's coefficients at that order: the branches ``c k^order`` (empty otherwise).
+    min_gain_coefficients: tuple[complex, ...] = ()
     #: How the stabilizing intervals were computed: ``"crossings"`` (one
     #: eigendecomposition, :func:`crossing_level_set`), ``"level-set"`` (grid and Brent on
     #: the spectral abscissa, :func:`level_set`) or ``"none"`` (no new edge).

@@ -72,6 +72,13 @@ RECHECK_THREADS_MIN = 200
 #: :meth:`~hetform.synthesis.system.StepSystem.stable_below` tests the gains down to ``lo * BELOW_RANGE`` (``lo`` the bottom of
 #: the search range) on the fast path.
 BELOW_RANGE = 1e-3
+#: A step unstable for small gains has its stabilizing interval's low end looked for down to
+#: ``lo * LOW_END_SEARCH`` (:func:`hetform.synthesis.driver._min_gain`).
+LOW_END_SEARCH = 1e-6
+#: Below the range a spectral abscissa under ``-SIGN_RTOL s N`` (``s`` the block's largest entry,
+#: ``N`` its size) counts as negative although inside the certification margin
+#: (:meth:`~hetform.synthesis.system.StepSystem.stable_below`: small gains make slow branches).
+SIGN_RTOL = 1e-11
 #: Half-width (relative) of the bracket in which such a crossing is refined.
 POLISH_BRACKET = 1e-2
 #: The rank-1 margin test reuses a block's eigendecomposition for another edge of the

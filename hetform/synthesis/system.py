@@ -28,6 +28,7 @@ from hetform.synthesis.crossings import crossing_level_set, nyquist_crossings
 from hetform.synthesis.level_set import Criterion, level_set
 from hetform.synthesis.pencil import ModalPencil, Pencil, SchurPencil
 from hetform.synthesis.results import Interval
+from hetform.synthesis.small_gain import SmallGain, combine, small_gain
 from hetform.synthesis.spectra import (
     algebraic_crossings,
     householder_reduce,
@@ -409,51 +410,39 @@ class StepSystem:
         """The verdict of a system without a free edge: every block certified, stable, one sink."""
         return bool(self.const_ok and self.alpha_const < 0 and self.n_sinks == 1)
 
-    def stable_as_k_to_zero(self) -> bool | None:
-        """Whether ``A0 + k A1`` is stable for all sufficiently small ``k > 0``.
+    def small_gains(self) -> list[SmallGain]:
+        """:func:`~hetform.synthesis.small_gain.small_gain` of every gain-dependent block (kept).
 
-        At ``k = 0`` the joining agent is disconnected: its coordinates give
-        zero eigenvalues of ``A0``.  When the zero eigenvalue is semisimple
-        (right and left null spaces ``X``, ``Y`` of equal dimension with
-        ``Y^T X`` nonsingular) its eigenvalues move, to first order, as
-        ``k * eig((Y^T X)^-1 Y^T A1 X)`` (Kato's perturbation theory); every
-        other eigenvalue of ``A0`` must already have negative real part.
-        Returns None when the test does not decide (defective zero eigenvalue,
-        or a first-order coefficient on the imaginary axis).
+        With one large block decomposed by the fast path, its first order comes from the
+        decomposition's null spaces (:meth:`Pencil.first_order_at_zero`, O(N^2)); when that
+        does not apply or does not decide, from the dense analysis (SVD, second order).
         """
+        if not hasattr(self, "_small"):
+            pe = self.pencil
+            fast = None
+            if pe is not None and len(self.blocks) == 1 and pe.A0 is self.blocks[0].A0:
+                fast = pe.first_order_at_zero()
+            if fast is not None and fast.verdict is not None:
+                self._small = [fast]
+            else:
+                self._small = [small_gain(b.A0, b.A1) for b in self.blocks]
+        return self._small
+
+    def small_gain(self) -> SmallGain:
+        """Whether ``A0 + k A1`` is stable for all sufficiently small ``k > 0``, with the
+        order that decides and its coefficients (:func:`~hetform.synthesis.small_gain.combine`
+        of :meth:`small_gains`; False when a block the step does not change is unstable)."""
         if self.alpha_const >= 0:
-            return False
-        pe = self.pencil
-        if pe is not None and len(self.blocks) == 1 and pe.A0 is self.blocks[0].A0:
-            fast = pe.first_order_at_zero()
-            if fast is not None:
-                return fast
-        for b in self.blocks:
-            n = b.A0.shape[0]
-            if n == 0:
-                continue
-            scale = max(float(np.abs(b.A0).max()), float(np.abs(b.A1).max()), 1e-300)
-            u, sv, vt = np.linalg.svd(b.A0)
-            z = int(np.sum(sv <= 1e-10 * scale))
-            w = np.linalg.eigvals(b.A0)
-            nonzero = np.sort(np.abs(w))[z:] if z else np.abs(w)
-            if np.any(w.real[np.argsort(np.abs(w))[z:]] >= -1e-12 * scale):
-                return False
-            if z == 0:
-                continue
-            X = vt[n - z :].T
-            Y = u[:, n - z :]
-            G = Y.T @ X
-            if np.linalg.cond(G) > 1e8:
-                return None
-            M1 = np.linalg.solve(G, Y.T @ b.A1 @ X)
-            lam = np.linalg.eigvals(M1).real
-            if np.any(lam > 1e-9 * scale):
-                return False
-            if np.any(lam >= -1e-9 * scale):
-                return None
-            del nonzero
-        return True
+            return SmallGain(
+                False, 0, (), f"a component the step does not change has spectral abscissa "
+                f"{self.alpha_const:.4g} >= 0",
+            )  # fmt: skip
+        return combine(self.small_gains())
+
+    def stable_as_k_to_zero(self) -> bool | None:
+        """The verdict of :meth:`small_gain`: True (stable on some ``(0, k0)``), False, or None
+        (undecided)."""
+        return self.small_gain().verdict
 
     def _crossing_set(
         self, r: float, lo: float, hi: float, k_ref: float | None = None
@@ -514,9 +503,15 @@ class StepSystem:
         complete (every block covered by an exact method), so a coarse grid suffices."""
         pts: list[float] = []
         complete = True
-        for b in self.blocks:
+        if not hasattr(self, "_algebraic"):
+            self._algebraic: dict[tuple[float, int], list[float]] = {}
+        for i, b in enumerate(self.blocks):
             if b.A0.shape[0] <= settings.KRON_LIMIT:
-                pts.extend(algebraic_crossings(b.A0, b.A1, r, lo, hi))
+                # every positive candidate, once per margin: the range and the test below it
+                # (:meth:`below_range`) ask for the same generalized eigenvalues
+                if (r, i) not in self._algebraic:
+                    self._algebraic[r, i] = algebraic_crossings(b.A0, b.A1, r, 0.0, math.inf)
+                pts.extend(k for k in self._algebraic[r, i] if lo < k < hi)
             elif self.skip_eig(frozenset(b.agents)):
                 complete = False
             else:
@@ -583,32 +578,95 @@ class StepSystem:
     def stable_below(self, lo: float) -> bool:
         """Whether the system is stable for every gain in ``(0, lo)``.
 
-        To first order as ``k -> 0`` (:meth:`StepSystem.stable_as_k_to_zero`), and on
-        ``[lo / 1000, lo]`` with the stability margin of :func:`stability_margin` at
-        ``lo / 10, lo / 100, lo / 1000``.  With the fast path's eigendecomposition the
-        segment (down to ``lo *`` :data:`settings.BELOW_RANGE`) is checked by its crossings (none there) and the margin at ``lo / 1000``
-        only, where it is smallest (the joining agent's eigenvalues leave zero in
-        proportion to ``k``).
+        As ``k -> 0`` by :meth:`small_gain` (first or second order); on ``[t, lo]``, ``t = lo *``
+        :data:`settings.BELOW_RANGE`, by the crossings: with the fast path's decomposition
+        (:func:`crossing_level_set`), else by :meth:`below_range` (exact candidates where
+        every block has them).  At ``t`` the slowest eigenvalue must agree with the
+        expansion (:meth:`expansion_holds`): the evidence that ``(0, t)`` is in its range.
         """
         every = self.scale_invariant()
         if every is not None:
             return every
         if not self.stable_as_k_to_zero():
             return False
-        f = self.margin(0.0)
+        tail = lo * settings.BELOW_RANGE
         pe = self.pencil
         if pe is not None:
-            below = crossing_level_set(
-                pe, self.alpha_const, 0.0, lo * settings.BELOW_RANGE, max(lo, pe.k) * 2.0
-            )
+            below = crossing_level_set(pe, self.alpha_const, 0.0, tail, max(lo, pe.k) * 2.0)
             if below is not None:
                 return (
                     bool(below)
                     and below[0].low is None
                     and (below[0].high is None or below[0].high > lo)
-                    and f(lo * settings.BELOW_RANGE) < 0
+                    and self._branch_stable(tail)
+                    and self.expansion_holds(tail)
                 )
-        return all(f(lo * 10.0**-j) < 0 for j in (1, 2, 3))
+        whole = self.below_range(tail, lo) == (Interval(None, None),)
+        return whole and self.expansion_holds(tail)
+
+    def below_range(self, bottom: float, lo: float) -> tuple[Interval, ...]:
+        """The stable gains of ``(bottom, lo)`` by :func:`level_set` with the exact candidates
+        of :meth:`breakpoints` (then a :data:`settings.COARSE_GRID` grid suffices) and a
+        classification that knows the slow branches of small gains (:meth:`_branch_stable`:
+        below the range the certification margin of :func:`stability_margin` would call a
+        branch ``c k`` unstable once ``|c k|`` is under it); the ends are roots of the exact
+        spectral abscissa."""
+        pts, complete = self.breakpoints(0.0, bottom, lo)
+
+        def both(k: float) -> tuple[float, float]:
+            exact = max([self.alpha_const] + [self._block_alpha(b, k) for b in self.blocks])
+            return (-1.0 if self._branch_stable(k) else max(exact, 0.0) + 1.0), exact
+
+        grid = settings.COARSE_GRID if complete else settings.GRID_POINTS
+        return level_set(Criterion(both, has_exact=True), bottom, lo, pts, grid=grid)
+
+    def _block_alpha(self, b: Block, k: float) -> float:
+        pe = self.pencil
+        if pe is not None and pe.A0 is b.A0 and pe.A1 is b.A1:
+            return pe.alpha(k)
+        return spectral_abscissa(b.A0 + k * b.A1)
+
+    def _branch_check(self, b: Block, sg: SmallGain, k: float) -> tuple[float, float, float]:
+        """``(alpha, predicted, allowance)`` of block ``b`` at gain ``k``: its exact spectral
+        abscissa, the largest real part of the expansion's branches there, and the
+        agreement allowed between them (10 % of the prediction plus ``1e-13 s N``)."""
+        a = self._block_alpha(b, k)
+        pred = sg.predicted(k)
+        p = float(pred.real.max()) if pred.size else -math.inf
+        n = b.A0.shape[0]
+        scale = max(float(np.abs(b.A0).max()), float(np.abs(b.A1).max()), 1e-300)
+        allow = 0.1 * abs(p) + 1e-13 * scale * n if pred.size else 0.0
+        return a, p, allow
+
+    def _branch_stable(self, k: float) -> bool:
+        """Every block stable at ``k``: by the stability margin; or its spectral abscissa is
+        negative by more than :data:`settings.SIGN_RTOL` ``s N`` (a sign far above rounding,
+        though inside the certification margin: a slow branch); or its slowest eigenvalue is
+        the expansion's stable branch (negative prediction, agreement within the allowance)."""
+        if self.alpha_const >= 0:
+            return False
+        for b, sg in zip(self.blocks, self.small_gains()):
+            a, p, allow = self._branch_check(b, sg, k)
+            if a + stability_margin(b.A0 + k * b.A1) < 0:
+                continue
+            n = b.A0.shape[0]
+            scale = max(float(np.abs(b.A0).max()), float(np.abs(b.A1).max()), 1e-300)
+            if a < -settings.SIGN_RTOL * scale * n:
+                continue  # below the certification margin, but its sign is far above rounding
+            if not (p < 0 and a < 0 and abs(a - p) <= allow):
+                return False
+        return True
+
+    def expansion_holds(self, k: float) -> bool:
+        """At ``k`` the slowest eigenvalue of every block with zero eigenvalues at ``k = 0``
+        agrees with its expansion's prediction (:meth:`_branch_check`)."""
+        for b, sg in zip(self.blocks, self.small_gains()):
+            if sg.order == 0:
+                continue
+            a, p, allow = self._branch_check(b, sg, k)
+            if not abs(a - p) <= allow:
+                return False
+        return True
 
     def best_rate(self, lo: float, hi: float) -> tuple[float, float]:
         """Gain in [lo, hi] with the largest decay rate (grid, then bounded Brent near the best)."""

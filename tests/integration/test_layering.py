@@ -78,6 +78,7 @@ MODULES: dict[str, list[str]] = {
         "synthesis.settings",
         "synthesis.results",
         "synthesis.spectra",
+        "synthesis.small_gain",
         "synthesis.level_set",
         "synthesis.components",
         "synthesis.pencil",
@@ -118,7 +119,7 @@ MODULES: dict[str, list[str]] = {
         "render.draw",
         "render",
     ],
-    "cli": ["cli.common", "cli.commands", "cli"],
+    "cli": ["cli.common", "cli.commands", "cli.design", "cli.advise", "cli"],
 }
 #: Root modules: the documented Python API names (re-exports, imported by no module of
 #: the package) and ``python -m hetform``.

@@ -49,9 +49,7 @@ def _kato_fast_and_svd(monkeypatch, f, pencil_type):
         pe = sysm.pencil
         if isinstance(pe, pencil_type):
             fast = pe.first_order_at_zero()
-            sysm.pencil = None
-            slow = sysm.stable_as_k_to_zero()
-            sysm.pencil = pe
+            slow = syn.small_gain.small_gain(pe.A0, pe.A1)  # the dense (SVD) analysis
             seen.append((fast, slow))
         return orig(sysm, lo)
 
@@ -60,13 +58,28 @@ def _kato_fast_and_svd(monkeypatch, f, pencil_type):
     return [(a, b) for a, b in seen if a is not None]
 
 
+def _same_expansion(fast, slow) -> bool:
+    """The same verdict and order, and the same first-order coefficients (relative 1e-6)."""
+    if (fast.verdict, fast.order) != (slow.verdict, slow.order):
+        return False
+    if len(fast.first) != len(slow.first):
+        return False
+    left = list(slow.first)
+    for c in fast.first:  # each coefficient matched to the nearest one left (conjugate pairs)
+        j = int(np.argmin([abs(c - d) for d in left]))
+        if abs(c - left[j]) > 1e-6 * abs(c) + 1e-9:
+            return False
+        left.pop(j)
+    return True
+
+
 def test_first_order_at_zero_matches_svd_path(monkeypatch):
     # the pencil's Kato test against the SVD one on every large interconnection step
     decided = _kato_fast_and_svd(
         monkeypatch, grow(120, seed=1, interconnection_share=0.8), syn.pencil.ModalPencil
     )
     assert len(decided) >= 5
-    assert all(a == b for a, b in decided), decided
+    assert all(_same_expansion(a, b) for a, b in decided), decided
 
 
 def test_schur_pencil_transfer_function_matches_modal_and_direct_solves():
@@ -167,7 +180,7 @@ def test_schur_first_order_at_zero_matches_svd_path(monkeypatch):
         monkeypatch, grow(90, seed=1, interconnection_share=0.8), syn.pencil.SchurPencil
     )
     assert len(decided) >= 5
-    assert all(a == b for a, b in decided), decided
+    assert all(_same_expansion(a, b) for a, b in decided), decided
 
 
 def test_threaded_alphas_equal_serial_ones(monkeypatch):
