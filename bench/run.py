@@ -1,6 +1,6 @@
 """Benchmarks of ``hetform check``, ``gains``, ``simulate`` and generic rigidity, side by side with baselines.
 
-Run ``python bench/run.py`` (``--quick`` for small sizes; ``--only check|gains|simulate|rigidity``).
+Run ``python bench/run.py`` (``--quick`` for small sizes; ``--only check|gains|simulate|equilibria|rigidity``).
 Prints a table and writes ``bench/results.json`` (gitignored).  These are measurements,
 not tests: no timing is asserted in the test suite, which never imports this file.
 
@@ -68,6 +68,8 @@ GAINS_CASES = ((100, 0.1), (1000, 0.1), (10_000, 0.01), (1000, 0.3))
 SIM_NAIVE_RUNS = 20
 #: Ensemble size and formation size of the ``simulate`` row.
 SIM_RUNS, SIM_AGENTS = 1000, 100
+#: ``equilibria`` row: agents of the generated formation (issue: within 5 s at 30 agents).
+EQ_AGENTS = 30
 #: Perturbation of the ensemble, relative to the target's diameter (a 100-agent formation is
 #: about ten edge lengths across, so this is about 2 % of an edge: inside the basin; at 5 %
 #: of the diameter nearly every run collides within a few time units, which measures nothing).
@@ -185,6 +187,21 @@ def worker(
             part = time.perf_counter() - t
             dt = part * SIM_RUNS / SIM_NAIVE_RUNS
             out = {"runs": SIM_NAIVE_RUNS, "extrapolated": True, "measured_seconds": part}
+    elif kind in ("equilibria", "naive-equilibria"):
+        # `hetform equilibria` on a generated formation (gain 1 on every edge, as `hetform
+        # generate` writes it): 64 random starts; the baseline is the same search with the
+        # BLAS thread count left as it is (the call before one_blas_thread)
+        from hetform.geometry.shape import realize
+        from hetform.nonlinear.equilibria import find_equilibria
+
+        f = grow(n, seed=1, interconnection_share=0.3, gains=1.0)
+        shape = realize(f)
+        run = find_equilibria if kind == "equilibria" else find_equilibria.__wrapped__
+        setup = _mib()
+        t = time.perf_counter()
+        res = run(f, shape.positions, starts=64, seed=0, shape=shape)
+        dt = time.perf_counter() - t
+        out = {"found": len(res.equilibria)}
     elif kind in ("rigidity-global", "rigidity-merge", "rigidity-pyrigi"):
         f = _distance_only(grow(n, seed=1, interconnection_share=0.3, certify=False))
         if kind == "rigidity-pyrigi":
@@ -267,6 +284,9 @@ def plan(args: argparse.Namespace) -> list[tuple[str, list[tuple[str, int]], flo
         groups.append(
             ("simulate", [("simulate", SIM_AGENTS), ("naive-simulate", SIM_AGENTS)], None)
         )
+    if args.only in (None, "equilibria"):
+        for n in sizes([EQ_AGENTS], [EQ_AGENTS]):
+            groups.append(("equilibria", [("equilibria", n), ("naive-equilibria", n)], None))
     if args.only in (None, "rigidity"):
         for n in sizes([100, 1000, 2000, 10_000], [100, 1000]):
             groups.append(
@@ -289,7 +309,7 @@ def _cell(r: dict[str, Any]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small sizes only")
-    ap.add_argument("--only", choices=["check", "gains", "simulate", "rigidity"])
+    ap.add_argument("--only", choices=["check", "gains", "simulate", "equilibria", "rigidity"])
     ap.add_argument("--timeout", type=float, default=900.0, help="per case, seconds")
     ap.add_argument(
         "--sizes",

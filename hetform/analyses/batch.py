@@ -8,6 +8,11 @@ checked with :func:`hetform.analyses.check.check_text` after decoding exactly as
 themselves (a path that names nothing) raise :class:`UsageError`; a file that exists
 but cannot be read (no permission, a symbolic-link loop, a broken link) is reported
 as a ``spec-unreadable`` finding and the other files are still checked.
+
+:func:`check_or_skip` (``hetform check --skip-non-specs``, the pre-commit hook) skips the
+YAML files that are not formation specs (:func:`is_spec_candidate`) instead of failing
+them, so a hook matching ``*.yaml`` can run on a repository's workflow and tool
+configuration files too.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import glob
 import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 from hetform.analyses.check import STATUS_ERROR, FileReport, check_text
@@ -95,9 +101,44 @@ def expand_globs(paths: list[Path]) -> list[Path]:
     return out
 
 
-def _check_bytes(data: bytes | None, name: str, config: Config) -> FileReport:
+#: The top-level key that makes a YAML file a formation spec (:func:`is_spec_candidate`).
+SPEC_KEY = "hetform"
+#: What ``hetform check --skip-non-specs`` prints (stderr) after the path of a skipped file.
+SKIP_NOTE = "skipped: not a hetform spec (no top-level `hetform:` key)"
+
+
+def is_spec_candidate(text: str) -> bool:
+    """False when ``text`` is YAML that is plainly not a formation spec, else True.
+
+    Not a spec: the first document is empty (comments only), a scalar, a mapping without
+    the top-level key :data:`SPEC_KEY`, or a list none of whose items is a mapping with
+    that key (a spec written as a list by mistake stays a spec, and fails).  Everything
+    else is checked, and fails if it is no valid spec: a document with that key, text
+    that is not valid YAML (a syntax error, nesting too deep: it could be a broken spec)
+    and a top-level node with a tag.  Read by :func:`hetform.io.strict_yaml.compose`, which
+    never raises; its findings (``on``, anchors, tags below the top level, which are
+    errors in a spec) do not matter here.  Cost: one parse of the text.
+    """
+    findings: list[Finding] = []
+    root = _yaml.compose(text, findings)
+    if root is None:
+        return any(f.rule in ("yaml-syntax", "yaml-depth") for f in findings)
+    if isinstance(root, _yaml.Map):
+        return _has_spec_key(root)
+    if isinstance(root, _yaml.Seq):
+        return any(isinstance(x, _yaml.Map) and _has_spec_key(x) for x in root.items)
+    return not isinstance(root, _yaml.Scalar)  # a tagged (Void) top level: cannot tell
+
+
+def _has_spec_key(node: _yaml.Map) -> bool:
+    return any(isinstance(k, _yaml.Scalar) and k.value == SPEC_KEY for _, k, _ in node.entries)
+
+
+def _check_bytes(
+    data: bytes | None, name: str, config: Config, skip: bool = False
+) -> FileReport | None:
     """:func:`hetform.analyses.check.check_path` on bytes already read (None: too large), then
-    :func:`apply_config`."""
+    :func:`apply_config`; None when ``skip`` and the text is no spec (:func:`is_spec_candidate`)."""
     if data is None:
         return FileReport(path=name, status=STATUS_ERROR, findings=(_yaml.too_large(),))
     text, problem = _yaml.decode(data)
@@ -105,11 +146,14 @@ def _check_bytes(data: bytes | None, name: str, config: Config) -> FileReport:
         return FileReport(
             path=name, status=STATUS_ERROR, findings=(problem,) if problem is not None else ()
         )
+    if skip and not is_spec_candidate(text):
+        return None
     return apply_config(check_text(text, name), text, config)
 
 
-def _check_file(src: str, config: Config) -> FileReport:
-    """One file's report; an OSError reading it is a ``spec-unreadable`` finding (run in workers)."""
+def _check_file(src: str, config: Config, skip: bool = False) -> FileReport | None:
+    """One file's report; an OSError reading it is a ``spec-unreadable`` finding (run in workers);
+    None when ``skip`` and it is no spec."""
     try:
         with open(src, "rb") as fh:
             data = _yaml.read_limited(fh)
@@ -120,16 +164,18 @@ def _check_file(src: str, config: Config) -> FileReport:
         return FileReport(path=src, status=STATUS_ERROR, findings=(finding,))
     if data is None:
         return FileReport(path=src, status=STATUS_ERROR, findings=(_yaml.too_large(),))
-    return _check_bytes(data, src, config)
+    return _check_bytes(data, src, config, skip)
 
 
-def _check_files(files: list[str], config: Config, jobs: int) -> list[FileReport]:
+def _check_files(
+    files: list[str], config: Config, jobs: int, skip: bool = False
+) -> list[FileReport | None]:
     """:func:`_check_file` of every file, in input order; ``jobs`` > 1: in that many processes."""
     jobs = min(jobs, len(files))
     if jobs <= 1:
-        return [_check_file(f, config) for f in files]
+        return [_check_file(f, config, skip) for f in files]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(_check_file, files, [config] * len(files)))
+        return list(pool.map(_check_file, files, [config] * len(files), [skip] * len(files)))
 
 
 def gather_sources(paths: list[Path]) -> list[Path | None]:
@@ -168,10 +214,66 @@ def check_sources(
     read_stdin: Callable[[], bytes | None],
 ) -> list[FileReport]:
     """Reports of every source, in order (files in ``jobs`` processes)."""
+    done = _check_all(sources, config, jobs, stdin_name, read_stdin, False)
+    return [rep for _, rep in done if rep is not None]
+
+
+@dataclass(frozen=True)
+class CheckedSources:
+    """What :func:`check_or_skip` found.
+
+    Attributes
+    ----------
+    reports : tuple of FileReport
+        One per source that is a spec (or may be one), in input order.
+    skipped : tuple of str
+        The sources that are no spec (:func:`is_spec_candidate`), in input order.
+    """
+
+    reports: tuple[FileReport, ...]
+    skipped: tuple[str, ...]
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """One line per skipped file: ``path: skipped: not a hetform spec (...)``."""
+        return tuple(f"{name}: {SKIP_NOTE}" for name in self.skipped)
+
+
+def check_or_skip(
+    sources: list[Path | None],
+    config: Config,
+    jobs: int,
+    stdin_name: str,
+    read_stdin: Callable[[], bytes | None],
+    *,
+    skip: bool = True,
+) -> CheckedSources:
+    """:func:`check_sources`, but (``skip``) a YAML file that is no spec
+    (:func:`is_spec_candidate`: no top-level ``hetform:`` key) is skipped instead of failing.
+    Unreadable, undecodable or too large files and text that is not valid YAML are still
+    reported (they could be specs).  ``skip=False``: every source is checked."""
+    done = _check_all(sources, config, jobs, stdin_name, read_stdin, skip)
+    return CheckedSources(
+        reports=tuple(rep for _, rep in done if rep is not None),
+        skipped=tuple(name for name, rep in done if rep is None),
+    )
+
+
+def _check_all(
+    sources: list[Path | None],
+    config: Config,
+    jobs: int,
+    stdin_name: str,
+    read_stdin: Callable[[], bytes | None],
+    skip: bool,
+) -> list[tuple[str, FileReport | None]]:
+    """``(name, report or None when skipped)`` of every source, in order."""
     files = [str(src) for src in sources if src is not None]
-    checked = iter(_check_files(files, config, jobs))
-    reports: list[FileReport] = []
+    checked = iter(_check_files(files, config, jobs, skip))
+    out: list[tuple[str, FileReport | None]] = []
     for src in sources:
-        rep = _check_bytes(read_stdin(), stdin_name, config) if src is None else next(checked)
-        reports.append(rep)
-    return reports
+        if src is None:
+            out.append((stdin_name, _check_bytes(read_stdin(), stdin_name, config, skip)))
+        else:
+            out.append((str(src), next(checked)))
+    return out

@@ -35,7 +35,7 @@ from hetform.geometry.shape import (
     realize,
 )
 from hetform.geometry.structure import MergeResult, Persistence, merge_order, persistence
-from hetform.io.spec import load_spec, load_spec_text
+from hetform.io.spec import LoadResult, load_spec, load_spec_text
 from hetform.synthesis import GainsOptions, GainsResult, StepStability, certify_steps, synthesize
 
 #: A rigid shape whose smallest singular value is below this fraction of the
@@ -449,7 +449,7 @@ def _stability(
                 "stability-realizations",
                 "info",
                 f"{len(unstable)} of the {shape.count} realizations of these constraints are not "
-                f"stable at these gains ({', '.join('#' + str(k) for k in unstable)}); "
+                f"stable at these gains ({_listed(['#' + str(k) for k in unstable])}); "
                 + (
                     "the formation can only settle in the others"
                     if len(unstable) < len(per_real)
@@ -500,8 +500,20 @@ def _after_load(path: str, loaded, rank_tol: float) -> FileReport:  # type: igno
 
 
 # ------------------------------------------------------------------ findings
+#: Longest enumeration in a finding's message; the rest is counted (every entry is in the
+#: JSON document's data, e.g. ``stability.realizations``).
+LIST_LIMIT = 12
+
+
+def _listed(items: list[str], limit: int = LIST_LIMIT) -> str:
+    """``a, b, c`` or ``a, b, ... and 120 more (all in --format json)``."""
+    if len(items) <= limit:
+        return ", ".join(items)
+    return ", ".join(items[:limit]) + f", ... and {len(items) - limit} more (all in --format json)"
+
+
 def _ids(formation: Formation, idx) -> str:  # type: ignore[no-untyped-def]
-    return ", ".join(formation.agents[i].id for i in idx)
+    return _listed([formation.agents[i].id for i in idx])
 
 
 def _rigidity_findings(
@@ -701,7 +713,16 @@ def gains_path(
     progress: Callable[[float, float], None] | None = None,
 ) -> GainsReport:
     """Load ``path`` and run :func:`gains_formation` (OSError propagates)."""
-    loaded = load_spec(path)
+    return gains_loaded(load_spec(path), options, progress)
+
+
+def gains_loaded(
+    loaded: LoadResult,
+    options: GainsOptions | None = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> GainsReport:
+    """:func:`gains_formation` of a loaded spec, or a report of its findings when it is invalid."""
+    path = loaded.path
     if loaded.formation is None or not loaded.ok:
         rep = FileReport(
             path=str(path), status=STATUS_ERROR, findings=sort_findings(list(loaded.findings))

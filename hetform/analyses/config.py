@@ -127,7 +127,7 @@ def parse_config(
     """Validate one hetform table (``ignore`` list, ``severity`` table) into a :class:`Config`.
 
     ``known_rules`` are the rule ids accepted; anything else raises :class:`ConfigError`
-    naming ``source``, the key (``prefix`` + key) and the known ids.
+    naming ``source``, the key (``prefix`` + key) and the nearest known id (or where to find them).
     """
     known = list(known_rules)
     known_set = set(known)
@@ -136,7 +136,9 @@ def parse_config(
         return ConfigError(f"{source}: key `{prefix}{key}`: {what}")
 
     def unknown_rule(key: str, rid: object) -> ConfigError:
-        return bad(key, f"unknown rule id {rid!r}; known ids: {', '.join(known)}")
+        close = difflib.get_close_matches(str(rid), known, n=1, cutoff=0.75)
+        hint = f"did you mean `{close[0]}`?" if close else "`hetform rules` lists the rule ids"
+        return bad(key, f"unknown rule id {rid!r}; {hint}")
 
     for key in table:
         if key not in _KEYS:

@@ -5,5 +5,8 @@ register themselves on the app when imported here."""
 
 from hetform.cli import advise, design  # noqa: F401  (register their commands)
 from hetform.cli.commands import app, main
+from hetform.cli.common import readable_help
+
+readable_help(app)
 
 __all__ = ["app", "main"]

@@ -6,6 +6,7 @@ error (bad option, missing file, nothing matched), 3 internal error.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from dataclasses import replace
@@ -19,27 +20,36 @@ from hetform import __version__
 from hetform.analyses.batch import check_sources, gather_sources
 from hetform.analyses.check import (
     STATUS_CERTIFIED,
-    gains_path,
+    gains_loaded,
 )
 from hetform.analyses.config import ConfigError, find_config, load_config
 from hetform.analyses.generate import grow
 from hetform.cli.common import (
+    EQUILIBRIA_FAIL,
     EXIT_FINDINGS,
     EXIT_INTERNAL,
     EXIT_OK,
     EXIT_USAGE,
+    SIMULATE_FAIL,
     console,
     dynamics_spec,
     emit,
     err,
+    fail_kinds,
+    input_bytes,
+    input_name,
     picture_path,
     progress,
     read_stdin,
-    require_file,
+    same_file,
+    structure_problem,
     valid_formation,
+    warn_structure,
     write_output,
+    wrote,
 )
 from hetform.core.errors import HetformError, UsageError
+from hetform.io.spec import load_spec_data
 from hetform.io.writespec import formation_yaml, write_spec, write_text_atomic
 from hetform.render.ci import (
     ALL_RULES,
@@ -67,7 +77,10 @@ from hetform.render.text import (
 from hetform.synthesis import GainsOptions
 
 app = typer.Typer(
-    add_completion=False,
+    # plain click help (no rich panels: those show a type placeholder for every flag and
+    # read "[x, y]" in help texts as markup), -h beside --help, shell completion
+    rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
     pretty_exceptions_enable=False,
     no_args_is_help=True,
     help="Design and certification of formations with heterogeneous (distance / bearing) sensing.",
@@ -137,8 +150,22 @@ def check(
     jobs: int = typer.Option(
         1, "--jobs", "-j", min=0, help="Check files in N processes (0: one per CPU)."
     ),
+    skip_non_specs: bool = typer.Option(
+        False,
+        "--skip-non-specs",
+        help="Skip YAML files without a top-level `hetform:` key (a note on stderr) instead of "
+        "failing them; files that are not valid YAML still fail (the pre-commit hook's mode).",
+    ),
+    report: Path | None = typer.Option(
+        None,
+        "--report",
+        help="Also write the check of one spec as a self-contained HTML file (FILE.html).",
+    ),
 ) -> None:
     """Validate specs; verdicts on rigidity, persistence, leaders, realizations and merge order."""
+    if report is not None and report.suffix.lower() not in (".html", ".htm"):
+        err(f"--report {report}: write an .html file (the report is one HTML page)")
+        raise typer.Exit(EXIT_USAGE)
     if fmt is None:
         fmt = CheckFormat.github if os.environ.get("GITHUB_ACTIONS") == "true" else CheckFormat.text
     try:
@@ -155,9 +182,21 @@ def check(
         sources = gather_sources(paths)
         if not sources and not allow_empty:
             raise UsageError("no spec files matched (looked for *.yaml and *.yml)")
-        reports = check_sources(
-            sources, config, jobs or os.cpu_count() or 1, stdin_filename, read_stdin
-        )
+        if report is not None and len(sources) != 1:
+            raise UsageError(f"--report takes one spec, and {len(sources)} matched")
+        if skip_non_specs:
+            from hetform.analyses.batch import check_or_skip
+
+            done = check_or_skip(
+                sources, config, jobs or os.cpu_count() or 1, stdin_filename, read_stdin
+            )
+            reports = list(done.reports)
+            for note in done.notes:
+                Console(stderr=True, soft_wrap=True).print(note, highlight=False, markup=False)
+        else:
+            reports = check_sources(
+                sources, config, jobs or os.cpu_count() or 1, stdin_filename, read_stdin
+            )
     except UsageError as exc:
         err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
@@ -178,6 +217,11 @@ def check(
         output,
         lambda con: render_text(reports, con, details=not brief),
     )
+    if report is not None and reports:
+        from hetform.render.html import check_html
+
+        write_output(check_html(reports[0]), report)
+        wrote(report)
     bad = any(failing(r, strict=strict) for r in reports)
     raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
 
@@ -198,7 +242,12 @@ def schema() -> None:
 def gains(
     spec: Path = typer.Argument(..., help="The spec file."),
     fmt: Format = typer.Option(Format.text, "--format", "-f", help="Output format."),
-    report: Path | None = typer.Option(None, "--report", help="Write a Markdown stability report."),
+    report: Path | None = typer.Option(
+        None,
+        "--report",
+        help="Write a stability report: one self-contained HTML file (pictures inline) when "
+        "FILE ends in .html, else Markdown.",
+    ),
     write: Path | None = typer.Option(
         None, "--write-spec", help="Write the spec with the gains filled in."
     ),
@@ -244,15 +293,17 @@ def gains(
     if objective != "final" and not maximize:
         err("--objective needs --maximize-rate")
         raise typer.Exit(EXIT_USAGE)
-    require_file(spec)
+    stdin = str(spec) == "-"
+    if write is not None and not overwrite and not stdin and same_file(write, spec):
+        err(
+            f"{write}: refusing to overwrite the input spec; choose another file or pass --overwrite"
+        )
+        raise typer.Exit(EXIT_USAGE)
+    data = input_bytes(spec)
     prog, cb = progress("gains")
-    try:
-        with prog:
-            options = GainsOptions(gain_range, min_rate, maximize, per_edge, objective)
-            g = gains_path(spec, options, progress=cb)
-    except OSError as exc:
-        err(f"{spec}: cannot read: {exc.strerror or exc}")
-        raise typer.Exit(EXIT_USAGE) from None
+    with prog:
+        options = GainsOptions(gain_range, min_rate, maximize, per_edge, objective)
+        g = gains_loaded(load_spec_data(data, input_name(spec)), options, progress=cb)
     if fmt is Format.json:
         sys.stdout.write(render_gains_json([g]))
     else:
@@ -260,20 +311,27 @@ def gains(
     pictures = _root_locus_pictures(g, plot) if plot is not None else []
     try:
         if report is not None:
-            md = gains_markdown(
-                g, pictures=[(i, os.path.relpath(p, report.resolve().parent)) for i, p in pictures]
-            )
+            extra = ""
             if with_robustness and g.check.formation is not None:
-                md += _robustness_section(g.check.formation)
-            write_text_atomic(md, report)
+                extra = _robustness_section(g.check.formation)
+            if report.suffix.lower() in (".html", ".htm"):
+                from hetform.render.html import gains_html
+
+                doc = gains_html(g, extra_md=extra)  # one file: every picture inline
+            else:
+                rel = [(i, os.path.relpath(p, report.resolve().parent)) for i, p in pictures]
+                doc = gains_markdown(g, pictures=rel) + extra
+            write_text_atomic(doc, report)
+            wrote(report)
         if write is not None and g.result is not None:
             write_spec(
-                spec.read_text(encoding="utf-8-sig"),
+                (data or b"").decode("utf-8-sig"),
                 g.result.gains,
                 write,
-                source_path=spec,
+                source_path=None if stdin else spec,
                 overwrite_input=overwrite,
             )
+            wrote(write)
     except (HetformError, OSError) as exc:
         err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
@@ -318,7 +376,7 @@ def generate(
     bearing_share: float = typer.Option(
         0.5, "--bearing-share", min=0.0, max=1.0, help="Probability that an agent senses bearing."
     ),
-    gain: float = typer.Option(1.0, "--gain", min=0.0, help="Gain on every edge."),
+    gain: float = typer.Option(1.0, "--gain", help="Gain on every edge (positive)."),
     certify: bool = typer.Option(
         True,
         "--certify/--no-certify",
@@ -329,6 +387,9 @@ def generate(
     out: Path = typer.Option(..., "--output", "-o", help="The spec file to write."),
 ) -> None:
     """Write a random minimally persistent formation grown by the paper's merge cases."""
+    if not (gain > 0 and math.isfinite(gain)):
+        err(f"--gain {gain:g}: a gain must be a positive number (e.g. --gain 1)")
+        raise typer.Exit(EXIT_USAGE)
     prog, cb = progress("generate")
     with prog:
         f = grow(
@@ -367,17 +428,22 @@ def draw(
     """Draw the formation: agents by sensing, edges as labelled arrows, leaders, merge steps."""
     picture_path(out)
     f = valid_formation(spec, subject=True)
+    warn_structure(
+        spec, f, "the picture shows one shape of it, and its leader rings are not a verdict"
+    )
     try:
         info, source = draw_spec_formation(f, out, title=title, labels=labels)
     except OSError as exc:
         err(f"{out}: cannot write: {exc.strerror or exc}")
         raise typer.Exit(EXIT_USAGE) from None
     if source != "realization":
-        err(f"note: {spec} has no realization; drew the {source} positions instead")
+        err(f"note: {input_name(spec)} has no realization; drew the {source} positions instead")
     typer.echo(f"{out}: drawn {f.n} agents, {f.m} edges ({info.width_px} x {info.height_px} px)")
 
 
 # ---- simulate / equilibria (issue 4)
+
+
 class StartFrom(str, Enum):
     target = "target"
     sketch = "sketch"
@@ -442,19 +508,38 @@ def simulate(
         "--plot",
         help="Trajectories (up to 10 runs; with --sweep: the basin) as .png, .svg or .pdf.",
     ),
+    fail_on: str = typer.Option(
+        "",
+        "--fail-on",
+        metavar="KINDS",
+        help="Exit 1 when a run ends in one of these outcomes (comma-separated: "
+        f"{', '.join(SIMULATE_FAIL)}, or any = every outcome but desired); without it exit 0 "
+        "whenever the runs were made. For CI gates.",
+    ),
 ) -> None:
-    """Integrate the nonlinear closed loop; classify each run; --sweep estimates the basin."""
+    """Integrate the nonlinear closed loop; classify each run; --sweep estimates the basin.
+
+    Exit 0 when the runs were made (the outcomes are in the report), 1 with --fail-on when a
+    run ended in one of the listed outcomes, 2 usage error.
+    """
     if plot is not None:
         picture_path(plot)
+    fails = fail_kinds(fail_on, SIMULATE_FAIL)
     f, shape = dynamics_spec(spec)
+    warn_structure(
+        spec, f, "an outcome `desired` means every constraint is met within --tol, not that "
+        "the shape is the target's",
+    )  # fmt: skip
     base = _start_positions(f, spec, initial, start)
     sigma = perturb if perturb is not None else (0.05 if base is None else 0.0)
     n_runs = runs if runs is not None else (20 if base is None else 1)
     options = dict(runs=n_runs, seed=seed, t_end=t_end, tol=tol)
     to = (spec, fmt, output, plot)
     if sweep_list is not None:
-        _sweep(f, shape, _sweep_sigmas(sweep_list), options, to)
-    _simulate_runs(f, shape, base, sigma, options, to)
+        outcomes = _sweep(f, shape, _sweep_sigmas(sweep_list), options, to)
+    else:
+        outcomes = _simulate_runs(f, shape, base, sigma, options, to)
+    raise typer.Exit(EXIT_FINDINGS if outcomes & fails else EXIT_OK)
 
 
 def _start_positions(f, spec: Path, initial: Path | None, start: StartFrom):  # type: ignore[no-untyped-def]
@@ -475,7 +560,7 @@ def _start_positions(f, spec: Path, initial: Path | None, start: StartFrom):  # 
     if start is StartFrom.sketch:
         base = f.sketch()
         if base is None:
-            err(f"{spec}: --from sketch needs a position for every agent in the spec")
+            err(f"{input_name(spec)}: --from sketch needs a position for every agent in the spec")
             raise typer.Exit(EXIT_USAGE)
         return base
     return None
@@ -502,9 +587,8 @@ def _sweep_sigmas(sweep_list: str) -> list[float]:
     return sigmas
 
 
-def _sweep(f, shape, sigmas: list[float], options: dict, to: tuple) -> None:  # type: ignore[no-untyped-def]
-    """``simulate --sweep``: the basin estimate, its report and plot; exit 0 when every run up
-    to the largest SIGMA is desired, else 1."""
+def _sweep(f, shape, sigmas: list[float], options: dict, to: tuple) -> set[str]:  # type: ignore[no-untyped-def]
+    """``simulate --sweep``: the basin estimate, its report and plot; the outcomes of every run."""
     from hetform.nonlinear.simulate import sweep
     from hetform.render.draw import plot_basin
     from hetform.render.text import render_sweep_text
@@ -516,17 +600,16 @@ def _sweep(f, shape, sigmas: list[float], options: dict, to: tuple) -> None:  # 
     emit(
         sweep_json(sw, f) if fmt is Format.json else None,
         output,
-        lambda con: render_sweep_text(str(spec), sw, con),
+        lambda con: render_sweep_text(input_name(spec), sw, con),
     )
     if plot is not None:
         plot_basin(sw.sigmas, sw.fractions, plot, title=f"{f.name}: basin estimate")
-    certain = sw.largest_certain is not None and sw.largest_certain >= max(sigmas)
-    raise typer.Exit(EXIT_OK if certain else EXIT_FINDINGS)
+    return {o for r in sw.results for o, count in r.summary.items() if count}
 
 
-def _simulate_runs(f, shape, base, sigma: float, options: dict, to: tuple) -> None:  # type: ignore[no-untyped-def]
+def _simulate_runs(f, shape, base, sigma: float, options: dict, to: tuple) -> set[str]:  # type: ignore[no-untyped-def]
     """``simulate``: the runs from ``base`` (None: the target) perturbed by ``sigma``, their
-    report and plot; exit 0 when every run is desired, else 1."""
+    report and plot; the outcomes of the runs."""
     from hetform.nonlinear.simulate import perturbed_starts, simulate
     from hetform.render.draw import plot_trajectories
     from hetform.render.text import render_simulate_text
@@ -545,15 +628,15 @@ def _simulate_runs(f, shape, base, sigma: float, options: dict, to: tuple) -> No
     emit(
         simulate_json(res, f) if fmt is Format.json else None,
         output,
-        lambda con: render_simulate_text(str(spec), res, f, con),
+        lambda con: render_simulate_text(input_name(spec), res, f, con),
     )
     if plot is not None:
         plot_trajectories(
             f, target, list(res.trajectories), plot,
             title=f"{f.name}: {len(res.trajectories)} run(s)",
+            outcomes=[r.outcome for r in res.runs[: len(res.trajectories)]],
         )  # fmt: skip
-    ok = all(r.outcome == "desired" for r in res.runs)
-    raise typer.Exit(EXIT_OK if ok else EXIT_FINDINGS)
+    return {r.outcome for r in res.runs}
 
 
 @app.command()
@@ -565,16 +648,35 @@ def equilibria(
     output: Path | None = typer.Option(
         None, "--output", "-o", help="Write the report to this file (atomically)."
     ),
+    fail_on: str = typer.Option(
+        "",
+        "--fail-on",
+        metavar="KINDS",
+        help="Exit 1 when one of these is found (comma-separated: realization = another "
+        "realization is attractive, e.g. the mirror image; undesired = an attractive "
+        "configuration violating a constraint; moving = an attractive moving formation; "
+        "unstable-target = the desired shape is not stable; any = all of them); without it "
+        "exit 0 whenever the search ran. For CI gates.",
+    ),
 ) -> None:
     """Equilibria and moving formations of the closed loop: kind, violated constraints, stability.
 
-    Exit 1 when a configuration other than the desired shape is attractive (or the
-    desired shape is not stable), else 0.
+    Exit 0 when the search ran (what it found is in the report), 1 with --fail-on when one of
+    the listed kinds was found, 2 usage error.
     """
+    fails = fail_kinds(fail_on, EQUILIBRIA_FAIL)
+    f, shape = dynamics_spec(spec)
+    problem = structure_problem(f)
+    if problem is not None and problem[0] == "not-rigid":
+        err(
+            f"{input_name(spec)}: {problem[1]}, so its equilibria form continua, not the isolated "
+            f"points `equilibria` finds; `hetform check {input_name(spec)}` says which motions are free"
+        )
+        raise typer.Exit(EXIT_USAGE)
+    warn_structure(spec, f, "an equilibrium meets every constraint it can, not all of them")
     from hetform.nonlinear.equilibria import find_equilibria
     from hetform.render import text as _report
 
-    f, shape = dynamics_spec(spec)
     prog, cb = progress("equilibria")
     with prog:
         res = find_equilibria(
@@ -588,11 +690,16 @@ def equilibria(
     emit(
         equilibria_json(res, f) if fmt is Format.json else None,
         output,
-        lambda con: _report.render_equilibria_text(str(spec), res, f, con),
+        lambda con: _report.render_equilibria_text(input_name(spec), res, f, con),
     )
-    bad = any(e.kind != "desired" and e.stable for e in res.equilibria)
-    desired_ok = any(e.kind == "desired" and e.stable for e in res.equilibria)
-    raise typer.Exit(EXIT_FINDINGS if bad or not desired_ok else EXIT_OK)
+    found = {
+        "moving" if e.classification.moving else e.kind
+        for e in res.equilibria
+        if e.stable and (e.kind != "desired" or e.classification.moving)
+    }
+    if not any(e.kind == "desired" and e.stable for e in res.equilibria):
+        found.add("unstable-target")
+    raise typer.Exit(EXIT_FINDINGS if found & fails else EXIT_OK)
 
 
 # ---- robustness (issue 7)

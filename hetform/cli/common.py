@@ -3,8 +3,12 @@ spec or exiting 2 with its findings, and writing a result to a file (atomically)
 
 from __future__ import annotations
 
+import inspect
 import io
 import sys
+import types
+import typing
+from enum import Enum
 from pathlib import Path
 
 import typer
@@ -50,19 +54,19 @@ def dynamics_spec(spec: Path):  # type: ignore[no-untyped-def]
     if missing:
         more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
         err(
-            f"{spec}: edge(s) {', '.join(missing[:3])}{more} have no gain; run `hetform gains "
+            f"{input_name(spec)}: edge(s) {', '.join(missing[:3])}{more} have no gain; run `hetform gains "
             f"{spec} --write-spec OUT.yaml` to fill in certified gains, then use OUT.yaml"
         )
         raise typer.Exit(EXIT_USAGE)
     try:
         resolve_gains(f, None)
     except ValueError as exc:
-        err(f"{spec}: {exc}")
+        err(f"{input_name(spec)}: {exc}")
         raise typer.Exit(EXIT_USAGE) from None
     shape = realize(f)
     if shape.positions is None:
         err(
-            f"{spec}: the constraints have no realization, so there is no target shape to "
+            f"{input_name(spec)}: the constraints have no realization, so there is no target shape to "
             "simulate towards; see `hetform check`"
         )
         raise typer.Exit(EXIT_USAGE)
@@ -117,11 +121,45 @@ def write_output(text: str, output: Path | None) -> None:
         raise typer.Exit(EXIT_USAGE) from None
 
 
+def wrote(path: Path) -> None:
+    """Say on stderr that a file was written (stdout keeps the report alone)."""
+    Console(stderr=True, soft_wrap=True).print(f"wrote {path}", highlight=False, markup=False)
+
+
 def require_file(spec: Path) -> None:
     """Exit 2 naming ``spec`` unless it is an existing regular file."""
     if not spec.is_file():
         err(f"{spec}: no such file" if not spec.exists() else f"{spec}: not a file")
         raise typer.Exit(EXIT_USAGE)
+
+
+#: The name a spec read from standard input (``-``) has in reports.
+STDIN_NAME = "<stdin>"
+
+
+def input_bytes(spec: Path) -> bytes | None:
+    """The bytes of ``spec`` (``-``: standard input), or exit 2 naming it when it is missing or
+    unreadable; None when larger than the size limit (the loader reports that)."""
+    if str(spec) == "-":
+        return read_stdin()
+    require_file(spec)
+    try:
+        with open(spec, "rb") as fh:
+            return read_limited(fh)
+    except OSError as exc:
+        err(f"{spec}: cannot read: {exc.strerror or exc}")
+        raise typer.Exit(EXIT_USAGE) from None
+
+
+def input_name(spec: Path) -> str:
+    return STDIN_NAME if str(spec) == "-" else str(spec)
+
+
+def load_input(spec: Path, *, require_edges: bool = True):  # type: ignore[no-untyped-def]
+    """:func:`hetform.io.spec.load_spec_data` of :func:`input_bytes` (a file, or ``-``)."""
+    from hetform.io.spec import load_spec_data
+
+    return load_spec_data(input_bytes(spec), input_name(spec), require_edges=require_edges)
 
 
 def valid_formation(spec: Path, *, subject: bool = False):  # type: ignore[no-untyped-def]
@@ -133,20 +171,44 @@ def valid_formation(spec: Path, *, subject: bool = False):  # type: ignore[no-un
     it as the *input* of a dynamic analysis (``simulate``, ``equilibria``, ``robustness``,
     ``subject=False``) an invalid spec is bad input -- findings on stderr, exit 2.
     """
-    from hetform.io.spec import load_spec
     from hetform.render.text import print_findings
 
-    require_file(spec)
-    try:
-        loaded = load_spec(spec)
-    except OSError as exc:
-        err(f"{spec}: cannot read: {exc.strerror or exc}")
-        raise typer.Exit(EXIT_USAGE) from None
+    loaded = load_input(spec)
     if loaded.formation is None or not loaded.ok:
         stream = console() if subject else Console(stderr=True, soft_wrap=True)
-        print_findings(stream, str(spec), loaded.findings)
+        print_findings(stream, input_name(spec), loaded.findings)
         raise typer.Exit(EXIT_FINDINGS if subject else EXIT_USAGE)
     return loaded.formation
+
+
+def structure_problem(formation) -> tuple[str, str] | None:  # type: ignore[no-untyped-def]
+    """``(kind, text)`` when the formation is not rigid (``not-rigid``) or not persistent
+    (``not-persistent``), from the combinatorial tests alone (:func:`generic_rigidity`,
+    :func:`persistence`: O(n m) at most, no coordinates); None when it is both."""
+    from hetform.geometry.pebble import generic_rigidity
+    from hetform.geometry.structure import persistence
+
+    g = generic_rigidity(formation)
+    if not g.rigid:
+        return "not-rigid", (
+            f"not rigid (generic rank {g.rank} of the {g.required_rank} needed): the constraints "
+            "allow a continuum of shapes"
+        )
+    if persistence(formation, generic=g).persistent is False:
+        return "not-persistent", (
+            "not persistent: some agent cannot keep all of its constraints at once"
+        )
+    return None
+
+
+def warn_structure(spec: Path, formation, meaning: str) -> tuple[str, str] | None:  # type: ignore[no-untyped-def]
+    """The one warning (stderr) of the commands that analyse a formation that is not rigid or
+    not persistent: what is wrong, where to read why, what the analysis' words mean on it."""
+    problem = structure_problem(formation)
+    if problem is not None:
+        name = input_name(spec)
+        err(f"warning: {name} is {problem[1]} (`hetform check {name}` says why); {meaning}")
+    return problem
 
 
 def picture_path(path: Path) -> None:
@@ -158,3 +220,70 @@ def picture_path(path: Path) -> None:
     except ValueError as exc:
         err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
+
+
+def _metavar(name: str, hint: object, is_argument: bool) -> str | None:
+    """A click-style metavar for a parameter of type ``hint`` (None: a flag, none shown)."""
+    args = typing.get_args(hint)
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):  # X | None
+        inner = [a for a in args if a is not type(None)]
+        return _metavar(name, inner[0], is_argument) if len(inner) == 1 else None
+    if hint is bool:
+        return None
+    if typing.get_origin(hint) is list:
+        one = _metavar(name, args[0], is_argument)
+        return f"{one}..." if one else None
+    if typing.get_origin(hint) is tuple:
+        if len(args) == 2 and all(a is float for a in args):
+            return "LO HI"
+        return " ".join(_metavar(name, a, False) or "X" for a in args)
+    if isinstance(hint, type) and issubclass(hint, Enum):
+        return "[" + "|".join(str(m.value) for m in hint) + "]"
+    if hint is Path:
+        return name.upper() if is_argument else "FILE"
+    return {int: "N", float: "X", str: "TEXT"}.get(hint, "VALUE")  # type: ignore[call-overload]
+
+
+def readable_help(app: typer.Typer) -> None:
+    """Give every parameter of every command a click-style metavar (``FILE``, ``N``, ``X``,
+    ``LO HI``, ``[text|json]``; ``SPEC`` for an argument named ``spec``; none for a flag)
+    unless it has its own: the installed typer's defaults (``<path>``, ``<float,float>...``)
+    are not what a click user reads."""
+    for cmd in app.registered_commands:
+        fn = cmd.callback
+        if fn is None:
+            continue
+        hints = typing.get_type_hints(fn)
+        for pname, p in inspect.signature(fn).parameters.items():
+            info = p.default
+            if not isinstance(info, (typer.models.OptionInfo, typer.models.ArgumentInfo)):
+                continue
+            if info.metavar is None:
+                is_arg = isinstance(info, typer.models.ArgumentInfo)
+                info.metavar = _metavar(pname, hints[pname], is_arg)
+
+
+#: The outcomes ``simulate --fail-on`` takes (hetform.nonlinear.results.OUTCOMES but desired).
+SIMULATE_FAIL = ("realization", "undesired", "moving", "unsettled")
+#: What ``equilibria --fail-on`` takes: an attractive configuration of that kind, or the
+#: desired shape not stable.
+EQUILIBRIA_FAIL = ("realization", "undesired", "moving", "unstable-target")
+
+
+def fail_kinds(text: str, allowed: tuple[str, ...]) -> set[str]:
+    """``--fail-on``'s kinds (``any``: all of them), or exit 2 saying what to write."""
+    kinds = {k.strip() for k in text.split(",") if k.strip()}
+    if "any" in kinds:
+        return set(allowed)
+    wrong = sorted(kinds - set(allowed))
+    if wrong:
+        err(
+            f"--fail-on {','.join(wrong)}: write some of {', '.join(allowed)} (comma-separated) or any"
+        )
+        raise typer.Exit(EXIT_USAGE)
+    return kinds
+
+
+def same_file(a: Path, b: Path) -> bool:
+    """Whether ``a`` names the existing file ``b``."""
+    return a.exists() and b.exists() and a.resolve() == b.resolve()

@@ -73,6 +73,10 @@ ANALYSIS_RULES: dict[str, str] = {
     "gains-no-analysis": "gains need a rigid formation, a realization and a valid merge order",
     "gains-maximize-skipped": "--maximize-rate did not run: the formation is too large for its search",
     "gains-margins-skipped": "per-edge gain margins were not computed for edges in a very large block",
+    "design-input": "the agents file cannot be designed from (a position missing, `merge:` given, a fixed edge not met at the positions or a third fixed out-edge)",
+    "design-unjoined": "`hetform design` found no paper case joining an agent (the reason is given)",
+    "design-min-rate": "`hetform design`: from this step on no gain makes the merged formation reach `min_rate`",
+    "design-uncertified": "`hetform design`: a designed step or the designed formation failed a certificate or a re-check",
 }
 
 #: Every rule id hetform can report, with its description (spec rules first).

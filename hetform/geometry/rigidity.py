@@ -72,6 +72,7 @@ from hetform.geometry.motions import (
     MOTION_TOL,
     Motion,
     describe_motion,
+    describe_motions,
     trivial_basis,
     trivial_generators,
 )
@@ -237,6 +238,18 @@ def _motion(formation: Formation, p: np.ndarray, vector: np.ndarray, motion_tol:
         )
 
 
+def _motions(
+    formation: Formation, p: np.ndarray, N: np.ndarray, motion_tol: float
+) -> tuple[Motion, ...]:
+    """:func:`describe_motions` of the non-trivial kernel ``N`` (its sparsest basis, told by
+    kinds of motion), or each column alone by :func:`_motion` on numerical trouble."""
+    try:
+        with np.errstate(all="ignore"):
+            return describe_motions(formation, p, N, motion_tol=motion_tol)
+    except (np.linalg.LinAlgError, FloatingPointError, ValueError, ZeroDivisionError):
+        return tuple(_motion(formation, p, N[:, c], motion_tol) for c in range(N.shape[1]))
+
+
 # --------------------------------------------------------------------------- verdict
 def _nontrivial(K: np.ndarray, T: np.ndarray) -> np.ndarray:
     """Orthonormal basis of the part of span(K) orthogonal to span(T) (T inside span(K))."""
@@ -357,7 +370,7 @@ def infinitesimal_rigidity(
     >>> r.rigid, r.rank, r.required_rank
     (False, 3, 4)
     >>> print(r.motions[0].description)
-    C can move along (0.00, 1.00) relative to A, B
+    C slides along its bearing to A
     """
     p = shape_positions(formation, positions)
     n = formation.n
@@ -592,7 +605,7 @@ def _verdict(
     req = gen.required_rank
     rank = found.rank
     N = _nontrivial(found.kernel, T) if rank < req else np.zeros((2 * n, 0))
-    motions = tuple(_motion(formation, p, N[:, c], motion_tol) for c in range(N.shape[1]))
+    motions = _motions(formation, p, N, motion_tol)
     check = np.hstack([T, N])
     R = found.matrix
     if R is not None:

@@ -92,10 +92,12 @@ class LoadResult:
         return not any(f.severity == "error" for f in self.findings)
 
 
-def load_spec(path: str | os.PathLike[str]) -> LoadResult:
+def load_spec(path: str | os.PathLike[str], *, require_edges: bool = True) -> LoadResult:
     """Read and validate the spec file at ``path``.
 
-    The bytes must be UTF-8 (a UTF-8 byte-order mark is skipped); UTF-16,
+    ``require_edges=False`` accepts a file without an ``edges:`` key (no edges: the agents
+    file of ``hetform design``); by default a missing ``edges:`` is a ``spec-missing-key``
+    error.  The bytes must be UTF-8 (a UTF-8 byte-order mark is skipped); UTF-16,
     UTF-32, invalid UTF-8 and NUL bytes give a ``spec-encoding`` finding; a file
     larger than ``MAX_FILE_BYTES`` (64 MiB) a ``spec-too-large`` finding.
 
@@ -107,16 +109,25 @@ def load_spec(path: str | os.PathLike[str]) -> LoadResult:
     name = os.fspath(path)
     with open(name, "rb") as fh:
         data = _yaml.read_limited(fh)
+    return load_spec_data(data, str(name), require_edges=require_edges)
+
+
+def load_spec_data(data: bytes | None, path: str, *, require_edges: bool = True) -> LoadResult:
+    """Validate the spec in the bytes ``data`` (as read by :func:`load_spec`: None when larger
+    than ``MAX_FILE_BYTES``), decoded exactly as a file is; ``path`` is only recorded (e.g.
+    ``<stdin>``).  Never raises."""
     if data is None:
-        return LoadResult(str(name), None, (_yaml.too_large(),))
+        return LoadResult(path, None, (_yaml.too_large(),))
     text, problem = _yaml.decode(data)
     if text is None:
-        return LoadResult(str(name), None, (problem,) if problem is not None else ())
-    return load_spec_text(text, str(name))
+        return LoadResult(path, None, (problem,) if problem is not None else ())
+    return load_spec_text(text, path, require_edges=require_edges)
 
 
-def load_spec_text(text: str, path: str = "<string>") -> LoadResult:
+def load_spec_text(text: str, path: str = "<string>", *, require_edges: bool = True) -> LoadResult:
     """Validate the spec in ``text``; ``path`` is only recorded.  Never raises.
+
+    ``require_edges``: as for :func:`load_spec`.
 
     Complexity: linear in ``len(text)``.
     """
@@ -132,7 +143,7 @@ def load_spec_text(text: str, path: str = "<string>") -> LoadResult:
         if not findings:
             findings.append(error_finding("spec-empty", _EMPTY, Loc(1, 1)))
     else:
-        formation = _Checker(findings).spec(root, path)
+        formation = _Checker(findings).spec(root, path, require_edges)
     findings.sort(key=lambda f: (f.line or 0, f.column or 0))
     if any(f.severity == "error" for f in findings):
         formation = None
@@ -142,7 +153,7 @@ def load_spec_text(text: str, path: str = "<string>") -> LoadResult:
 class _Checker(EdgesSection, MergeSection, DesignSection):
     """One pass over the node tree, appending findings and collecting the formation's parts."""
 
-    def spec(self, root: Node, path: str) -> Formation | None:
+    def spec(self, root: Node, path: str, require_edges: bool = True) -> Formation | None:
         if isinstance(root, Scalar) and root.plain and root.value == "":
             self.error("spec-empty", _EMPTY, Loc(1, 1))
             return None
@@ -177,7 +188,7 @@ class _Checker(EdgesSection, MergeSection, DesignSection):
         self.dimension(top)
 
         agents = self.agents_section(root, top)
-        edges = self.edges_section(root, top)
+        edges = self.edges_section(root, top) if require_edges or "edges" in top else ()
         merge, merge_loc = self.merge_section(top)
         design = self.design_section(top)
 

@@ -141,9 +141,19 @@ def write_atomic(out_path: str | os.PathLike[str], write: Callable[[BinaryIO], o
     """Create ``out_path`` atomically: ``write(fh)`` fills a temporary file in the same folder
     (with the mode a plainly created file would get), which then replaces ``out_path``
     (:func:`os.replace`); on any failure the temporary file is removed and an existing
-    ``out_path`` is left as it was."""
+    ``out_path`` is left as it was.
+
+    An existing ``out_path`` that is not a regular file (``/dev/null``, ``/dev/stdout``, a
+    pipe) is written in place: replacing it would put a regular file where a device was.
+    The folder must exist (it is not created: a typo in a path is an error, not a new
+    folder); FileNotFoundError names it otherwise."""
     out = Path(out_path)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_file() and not out.is_dir():
+        with open(out, "wb") as fh:
+            write(fh)
+        return out
+    if not out.parent.is_dir():
+        raise FileNotFoundError(2, f"the folder {out.parent} does not exist", str(out.parent))
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     try:
         os.chmod(tmp, _umask_mode())

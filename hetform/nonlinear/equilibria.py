@@ -44,6 +44,7 @@ import scipy.optimize
 import scipy.sparse
 
 from hetform.core.model import BEARING_ONLY, DISTANCE, DISTANCE_ONLY, Formation
+from hetform.core.threads import one_blas_thread
 from hetform.dynamics import jacobian, resolve_gains, stability_threshold
 from hetform.geometry.rigidity import trivial_motions
 from hetform.geometry.shape import ShapeResult, constraint_errors, diameter, shape_and_target
@@ -597,6 +598,7 @@ def _same(
     )
 
 
+@one_blas_thread  # many small least-squares problems: BLAS threads only contend (10x here)
 def find_equilibria(
     formation: Formation,
     target: np.ndarray | None = None,

@@ -192,7 +192,9 @@ def robustness_rows(
 
         def cell(s: StepMode) -> str:
             txt = "yes" if s.certified else ("NO (not rigid)" if not s.rigid else "NO")
-            return f"{txt} {rate_cell(s.spectral_abscissa)}" + (" (spec)" if s.spec_mode else "")
+            # the decay rate (-spectral abscissa), the sign convention of every other table
+            rate = None if s.spectral_abscissa is None else -s.spectral_abscissa
+            return f"{txt}, rate {rate_cell(rate)}" + (" (spec)" if s.spec_mode else "")
 
         merge.append(
             [
@@ -229,8 +231,18 @@ ROBUST_PAIR_COLUMNS = [
 ]
 ROBUST_MERGE_COLUMNS = ["step", "joining", "case", "distance mode", "bearing mode", "both"]
 ROBUST_MERGE_LEGEND = (
-    "merge cells: certified? and the spectral abscissa of the formation after the step; "
-    "(spec) marks the spec's own mode"
+    "merge cells: certified? and the decay rate of the formation after the step; "
+    "(spec) marks the spec's own mode. rate (every table) = decay rate = -(spectral "
+    "abscissa): negative means an eigenvalue in the right half-plane; - = not evaluated "
+    "(not rigid or not persistent)"
+)
+#: The symbols of the exact gain table (text report), said under it.
+GAINS_LEGEND = (
+    "exact k*: 0 = stable for every gain from 0 to the range's bottom (why: the lines below); "
+    "< range = stable at the bottom, smaller gains undecided; NO GAIN = no stabilizing gain "
+    "in the range; - = the step adds no edge. "
+    "stabilizing k: intervals of the step's shared gain; <=lo / >=hi = the interval reaches "
+    "the bottom / top of the search range. rate = decay rate = -(spectral abscissa)."
 )
 
 

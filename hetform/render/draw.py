@@ -5,13 +5,11 @@ Three functions write one figure each and return a :class:`PlotInfo`:
 - :func:`draw_formation` -- agents as discs coloured by sensing (distance
   blue, bearing red, the paper's colours), directed edges as arrows from the
   tail (the agent that acts) to the head, labelled with their constraint
-  (``d=5`` or ``∠45°``), leaders ringed, the merge step of each agent beside it;
-- :func:`plot_trajectories` -- as the paper's Fig. 6: one colour per agent, a
-  circle at each start and a star at each end, the initial shape dashed, the
-  final shape solid, the target shape (aligned to the final positions by the
-  formation's trivial motions) dotted;
-- :func:`plot_basin` -- the fraction of runs per outcome against the
-  perturbation size.
+  (``d=5`` or ``∠45°``), leaders ringed, the id and merge step of each agent
+  beside it in the widest free angle between its edges (clear of the arrowheads);
+- :func:`plot_trajectories` and :func:`plot_basin` (defined in
+  :mod:`hetform.render.figure`, re-exported here) -- as the paper's Fig. 6, with each
+  run's final shape in the colour of its outcome; the basin on a logarithmic σ axis.
 
 :func:`draw_spec_formation` is what ``hetform draw`` runs: it chooses the
 positions (the selected realization of :func:`hetform.geometry.shape.realize`, else the
@@ -38,52 +36,43 @@ from typing import Any
 import numpy as np
 
 from hetform.core.model import BEARING, DISTANCE, HETEROGENEOUS, Formation
-from hetform.geometry.shape import align, realize
+from hetform.geometry.shape import realize
 from hetform.geometry.structure import MergeResult, leader_structure, merge_order
-from hetform.render.figure import (  # noqa: F401 -- FORMATS, DPI, MIN_SIDE_PX re-exported
+from hetform.render.figure import (  # noqa: F401 -- the names of the pictures' API re-exported
     DPI,
+    FORMATION_LONG_PX,
     FORMATS,
+    LABELS_MAX_AGENTS,
     MIN_SIDE_PX,
+    OUTCOME_STYLES,
+    PAPER_AGENT_COLOURS,
+    TRAJECTORY_MAX_POINTS,
     PlotInfo,
     checked_points,
     fit_size,
+    fit_title,
+    legend_below,
     new_figure,
     output_format,
+    plot_basin,
+    plot_trajectories,
     reproducible_style,
     save_figure,
 )
 
-#: Long side of a formation picture, in pixels.
-FORMATION_LONG_PX = 900
-#: Above this many agents :func:`draw_formation` leaves out the agent, edge and
-#: step labels by default (they would cover the picture).
-LABELS_MAX_AGENTS = 30
-#: Most points drawn per agent trajectory; longer runs are subsampled evenly
-#: (first and last point always kept).
-TRAJECTORY_MAX_POINTS = 2000
 #: Colours of the paper (TikZ blue!60!white, red!60!white): distance and bearing agents.
 SENSING_COLOURS = {DISTANCE: "#6666ff", BEARING: "#ff6666"}
 #: Arrow colours by the sensing of the tail (the agent that keeps the constraint).
 EDGE_COLOURS = {DISTANCE: "#1f3fbf", BEARING: "#bf1f1f"}
 #: Ring colours of agents with free DOF: 2 DOF (leader), 1 DOF (co-leader / first follower).
 LEADER_COLOURS = {2: "black", 1: "#e08000"}
-#: Agent colours of the paper's Fig. 6 (R1..R6); more agents use tab20, then turbo.
-PAPER_AGENT_COLOURS = ("blue", "green", "red", "#e6c200", "magenta", "cyan")
 #: Curvature (matplotlib ``arc3`` rad) of the two arrows of a pair of opposite edges.
 OPPOSITE_EDGE_RAD = 0.18
-
-
-def _agent_colours(n: int) -> list[Any]:
-    """One distinct colour per agent: the paper's six, then tab20, then turbo."""
-    import matplotlib
-
-    if n <= len(PAPER_AGENT_COLOURS):
-        return list(PAPER_AGENT_COLOURS[:n])
-    if n <= 20:
-        cmap = matplotlib.colormaps["tab20"]
-        return [cmap(i) for i in range(n)]
-    cmap = matplotlib.colormaps["turbo"]
-    return [cmap(0.05 + 0.9 * i / (n - 1)) for i in range(n)]
+#: Gap, in points, between an agent's ring and its id / step label.
+LABEL_GAP_PT = 3.0
+#: Up to this many edges, edge labels that would overlap another label, a disc or an
+#: arrowhead are moved to the first free one of their other places (:func:`_declutter`).
+DECLUTTER_MAX_EDGES = 300
 
 
 # -------------------------------------------------------------- formation
@@ -111,6 +100,10 @@ def _roles(formation: Formation) -> tuple[tuple[int, ...], str, dict[int, str]]:
     """Per-agent DOF, the leader structure, and the legend name of each DOF value."""
     dof = tuple(max(0, 2 - d) for d in formation.out_degree())
     structure, _ = leader_structure(formation.formation_class, dof, formation.edges)
+    if structure == "none":
+        # no leader structure (not rigid, not persistent, or DOF spread otherwise): the rings
+        # show free DOF, not leaders
+        return dof, structure, {2: "free, no leader structure", 1: "free, no leader structure"}
     if formation.formation_class == HETEROGENEOUS or structure == "three-coleaders":
         one = "co-leader"
     elif structure == "leader-first-follower":
@@ -184,6 +177,21 @@ def draw_formation(
     orange for a co-leader or first follower (1 DOF).
     """
     fmt = output_format(path)
+    with reproducible_style():
+        fig, ax = formation_figure(formation, positions, merge=merge, title=title, labels=labels)
+        return save_figure(fig, ax, path, fmt)
+
+
+def formation_figure(
+    formation: Formation,
+    positions: np.ndarray,
+    *,
+    merge: MergeResult | None = None,
+    title: str | None = None,
+    labels: bool | None = None,
+) -> tuple[Any, Any]:
+    """The figure and axes :func:`draw_formation` saves (arguments as there; call it inside
+    :func:`hetform.render.figure.reproducible_style` for the files' style)."""
     n, m = formation.n, formation.m
     p = checked_points("positions", positions, n)
     if labels is None:
@@ -194,17 +202,19 @@ def draw_formation(
         title = f"{formation.name}: {n} agents, {m} edges, {formation.formation_class}, {structure}"
     width, height, pad = fit_size(p, FORMATION_LONG_PX)
     ms = float(np.clip(110.0 / math.sqrt(max(n, 1)), 5.0, 18.0))  # disc diameter, points
-    with reproducible_style():
-        fig = new_figure(width, height)
-        ax = _formation_axes(fig, p, pad)
-        font = 9.0 if n <= 12 else 7.0
-        _draw_agents(ax, formation, p, dof, ms)
-        _draw_edges(ax, formation, p, dof, ms, font, labels)
-        if labels:
-            _draw_agent_labels(ax, formation, p, steps, ms, font)
-        _formation_legend(ax, formation, dof, role, labels and steps is not None)
-        ax.set_title(title, fontsize=10)
-        return save_figure(fig, ax, path, fmt)
+    fig = new_figure(width, height)
+    ax = _formation_axes(fig, p, pad)
+    font = 9.0 if n <= 12 else 7.0
+    _formation_legend(fig, ax, formation, dof, role, labels and steps is not None)
+    ax.apply_aspect()  # the final data -> display scale, for labels placed in points
+    _draw_agents(ax, formation, p, dof, ms)
+    choices = _draw_edges(ax, formation, p, dof, ms, font, labels)
+    if labels:
+        _draw_agent_labels(ax, formation, p, steps, dof, ms, font)
+        if m <= DECLUTTER_MAX_EDGES:
+            _declutter(fig, ax, choices, _keep_out(ax, formation, p, dof, ms))
+    fit_title(fig, ax, title)
+    return fig, ax
 
 
 def _formation_axes(fig: Any, p: np.ndarray, pad: float) -> Any:
@@ -258,23 +268,30 @@ def _draw_edges(
     ms: float,
     font: float,
     labels: bool,
-) -> None:
-    """One arrow per edge, tail to head (arcs for opposite pairs), each with its label."""
+) -> dict[int, list[tuple[float, float]]]:
+    """One arrow per edge, tail to head (arcs for opposite pairs), each with its label
+    (:func:`_edge_label_offsets`: on the shaft, or beside a shaft too short for it); returns
+    each label's places (offsets in points, the one used first)."""
     from matplotlib.patches import FancyArrowPatch
 
     n = formation.n
     pairs = {(e.tail, e.head) for e in formation.edges}
+    x0, x1 = ax.transData.transform([(0.0, 0.0), (1.0, 0.0)])[:, 0]
+    pt_per_unit = float(x1 - x0) * 72.0 / DPI
+    choices: dict[int, list[tuple[float, float]]] = {}
     for k, e in enumerate(formation.edges):
         rad = OPPOSITE_EDGE_RAD if (e.head, e.tail) in pairs and e.tail != e.head else 0.0
         ring = 1.55 if dof[e.head] > 0 else 1.0
+        scale = 8 + ms * 0.4
+        shrink_a, shrink_b = ms / 2, ms * ring / 2 + 1
         ax.add_patch(
             FancyArrowPatch(
                 tuple(p[e.tail]),
                 tuple(p[e.head]),
                 arrowstyle="-|>",
-                mutation_scale=8 + ms * 0.4,
-                shrinkA=ms / 2,
-                shrinkB=ms * ring / 2 + 1,
+                mutation_scale=scale,
+                shrinkA=shrink_a,
+                shrinkB=shrink_b,
                 connectionstyle=f"arc3,rad={rad}",
                 color=EDGE_COLOURS[e.kind],
                 lw=1.3 if n <= LABELS_MAX_AGENTS else 0.8,
@@ -285,10 +302,19 @@ def _draw_edges(
         if labels:
             a_, b_ = p[e.tail], p[e.head]
             mid = (a_ + b_) / 2 + 0.5 * rad * np.array([b_[1] - a_[1], a_[0] - b_[0]])
-            ax.text(
-                float(mid[0]),
-                float(mid[1]),
-                edge_label(formation, k),
+            text = edge_label(formation, k)
+            # kept clear at each end: the ring and an arrowhead ("-|>" heads are 0.4
+            # mutation_scale long, matplotlib's default head_length) of any edge there
+            shaft = (
+                ms * (1.55 if dof[e.tail] > 0 else 1.0) / 2 + 1 + 0.4 * scale,
+                shrink_b + 0.4 * scale,
+            )
+            choices[k] = _edge_label_offsets(b_ - a_, pt_per_unit, shaft, text, font - 1)
+            ax.annotate(
+                text,
+                (float(mid[0]), float(mid[1])),
+                xytext=choices[k][0],
+                textcoords="offset points",
                 fontsize=font - 1,
                 color=EDGE_COLOURS[e.kind],
                 ha="center",
@@ -297,6 +323,89 @@ def _draw_edges(
                 bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
                 gid=f"label-{k}",
             )
+    return choices
+
+
+def _edge_label_offsets(
+    d: np.ndarray, pt_per_unit: float, shaft: tuple[float, float], text: str, size: float
+) -> list[tuple[float, float]]:
+    """Places (offsets in points from the edge's midpoint) of an edge label clear of its
+    arrowhead, the preferred first.
+
+    ``d`` is the edge (head - tail, data units), ``shaft`` the points kept clear at the
+    tail and at the head (the ring and an arrowhead).  First place: the middle of the
+    visible shaft; when the shaft is shorter than the label's extent along it (width
+    about 0.62 em per character, height 1.3 em, plus 4 points), beside the shaft on its
+    right (the side arcs bulge to), just clear of it.  Then: slid along the shaft as far
+    as it stays on it (half and all the way, towards the head first), then beside it on
+    the right and on the left, at the middle and slid.
+    """
+    length = float(np.hypot(*d)) * pt_per_unit
+    if length == 0:
+        return [(0.0, 0.0)]
+    u = d / float(np.hypot(*d))
+    right = np.array([u[1], -u[0]])
+    middle = (shaft[0] - shaft[1]) / 2 * u  # the visible shaft's middle, from the midpoint
+    w, h = 0.62 * size * len(text), 1.3 * size
+    along = abs(u[0]) * w + abs(u[1]) * h + 4
+    beside = (abs(right[0]) * w + abs(right[1]) * h) / 2 + 3
+    slack = max(0.0, (length - shaft[0] - shaft[1] - along) / 2)
+    slides = [0.0, slack / 2, -slack / 2, slack, -slack] if slack > 0 else [0.0]
+    on = [middle + t * u for t in slides] if along <= length - shaft[0] - shaft[1] else []
+    off = [middle + t * u + side * beside * right for side in (1, -1) for t in slides]
+    return [(float(x), float(y)) for x, y in on + off]
+
+
+def _keep_out(
+    ax: Any, formation: Formation, p: np.ndarray, dof: Sequence[int], ms: float
+) -> list[Any]:
+    """Display boxes edge labels must not cover: the agents' discs and rings, and a box
+    about each arrowhead (the last 0.4 mutation_scale of the arrow before its head's ring)."""
+    from matplotlib.transforms import Bbox
+
+    px = DPI / 72.0
+    xy = ax.transData.transform(p)
+    boxes = []
+    for i in range(formation.n):
+        r = ms * (1.55 if dof[i] > 0 else 1.0) / 2 * px
+        boxes.append(Bbox.from_extents(*(xy[i] - r), *(xy[i] + r)))
+    scale = 8 + ms * 0.4
+    for e in formation.edges:
+        d = xy[e.tail] - xy[e.head]
+        dn = float(np.hypot(*d))
+        if dn == 0:
+            continue
+        ring = ms * (1.55 if dof[e.head] > 0 else 1.0) / 2 + 1
+        c = xy[e.head] + d / dn * (ring + 0.2 * scale) * px
+        half = 0.25 * scale * px
+        boxes.append(Bbox.from_extents(*(c - half), *(c + half)))
+    return boxes
+
+
+def _declutter(
+    fig: Any, ax: Any, choices: dict[int, list[tuple[float, float]]], keep_out: list[Any]
+) -> None:
+    """Each edge label, in edge order, at the first of its places that overlaps no agent
+    label, no earlier edge label and nothing of ``keep_out``; its first place if none."""
+    renderer = fig.canvas.get_renderer()
+    taken = list(keep_out)
+    taken += [
+        t.get_window_extent(renderer)
+        for t in ax.texts
+        if (t.get_gid() or "").startswith(("id-", "step-"))
+    ]
+    labels = {t.get_gid(): t for t in ax.texts if (t.get_gid() or "").startswith("label-")}
+    for k, places in choices.items():
+        t = labels[f"label-{k}"]
+        for off in places:
+            t.xyann = off
+            box = t.get_window_extent(renderer)
+            if not any(box.overlaps(b) for b in taken):
+                break
+        else:
+            t.xyann = places[0]
+            box = t.get_window_extent(renderer)
+        taken.append(box)
 
 
 def _draw_agent_labels(
@@ -304,41 +413,83 @@ def _draw_agent_labels(
     formation: Formation,
     p: np.ndarray,
     steps: Sequence[int | None] | None,
+    dof: Sequence[int],
     ms: float,
     font: float,
 ) -> None:
-    """Each agent's id above right of it and (with ``steps``) its merge step below left."""
+    """Each agent's id and (with ``steps``) its merge step beside it, in the directions of
+    :func:`label_angles` (the widest free angles between its edges: clear of the arrows)."""
     for i, a in enumerate(formation.agents):
-        ax.annotate(
-            a.id,
-            (float(p[i, 0]), float(p[i, 1])),
-            xytext=(0.8 * ms, 0.8 * ms),
-            textcoords="offset points",
-            fontsize=font,
-            fontweight="bold",
-            ha="left",
-            va="bottom",
-            zorder=6,
-            gid=f"id-{i}",
-        )
+        gap = ms * (1.55 if dof[i] > 0 else 1.0) / 2 + LABEL_GAP_PT
+        id_angle, step_angle = label_angles(formation, p, i)
+        texts = [(a.id, id_angle, f"id-{i}", {"fontweight": "bold"})]
         if steps is not None and steps[i] is not None:
+            texts.append(
+                (f"s{steps[i]}", step_angle, f"step-{i}", {"color": "#404040", "style": "italic"})
+            )
+        for text, angle, gid, kw in texts:
+            c, s_ = math.cos(angle), math.sin(angle)
             ax.annotate(
-                f"s{steps[i]}",
+                text,
                 (float(p[i, 0]), float(p[i, 1])),
-                xytext=(-0.8 * ms, -0.8 * ms),
+                xytext=(gap * c, gap * s_),
                 textcoords="offset points",
-                fontsize=font - 1,
-                color="#404040",
-                style="italic",
-                ha="right",
-                va="top",
+                fontsize=font if gid.startswith("id") else font - 1,
+                ha="left" if c > 0.35 else "right" if c < -0.35 else "center",
+                va="bottom" if s_ > 0.35 else "top" if s_ < -0.35 else "center",
                 zorder=6,
-                gid=f"step-{i}",
+                gid=gid,
+                **kw,
             )
 
 
+def edge_tangents(formation: Formation, p: np.ndarray, i: int) -> list[float]:
+    """Angles (radians, from +x) at which the arrows of agent ``i``'s edges leave or reach it:
+    towards the other end, or for an arc of an opposite pair towards its control point."""
+    pairs = {(e.tail, e.head) for e in formation.edges}
+    out: list[float] = []
+    for e in formation.edges:
+        if i not in (e.tail, e.head) or e.tail == e.head:
+            continue
+        a, b = p[e.tail], p[e.head]
+        rad = OPPOSITE_EDGE_RAD if (e.head, e.tail) in pairs else 0.0
+        # matplotlib's arc3: control point (a + b) / 2 + rad * (dy, -dx)
+        c = (a + b) / 2 + rad * np.array([b[1] - a[1], a[0] - b[0]])
+        d = c - p[i]
+        if float(np.hypot(*d)) > 0:
+            out.append(math.atan2(float(d[1]), float(d[0])))
+    return out
+
+
+def label_angles(formation: Formation, p: np.ndarray, i: int) -> tuple[float, float]:
+    """Directions (radians) of agent ``i``'s id and step labels: inside the widest angle
+    between its arrows (:func:`edge_tangents`) at one and two thirds of it when it is at
+    least 120 degrees wide, else the id at the middle of the widest and the step at the
+    middle of the second widest.  No edges: up-right and down-left (45 and 225 degrees)."""
+    angles = sorted(t % (2 * math.pi) for t in edge_tangents(formation, p, i))
+    if not angles:
+        return math.pi / 4, 5 * math.pi / 4
+    gaps = sorted(
+        (
+            ((angles[(k + 1) % len(angles)] - t) % (2 * math.pi) or 2 * math.pi, -k, t)
+            for k, t in enumerate(angles)
+        ),
+        reverse=True,
+    )
+    width, _, start = gaps[0]
+    if width >= 2 * math.pi / 3 or len(gaps) == 1:
+        return start + width / 3, start + 2 * width / 3
+    width2, _, start2 = gaps[1]
+    return start + width / 2, start2 + width2 / 2
+
+
 def _formation_legend(
-    ax: Any, formation: Formation, dof: Sequence[int], role: Mapping[int, str], steps: bool
+    fig: Any,
+    ax: Any,
+    formation: Formation,
+    dof: Sequence[int],
+    role: Mapping[int, str],
+    steps: bool,
 ) -> None:
     """Legend below the picture: the sensings, edge kinds and DOF roles present (and steps)."""
     from matplotlib.lines import Line2D
@@ -365,15 +516,7 @@ def _formation_legend(
     if steps:
         handles.append(Line2D([], [], ls="none"))
         names.append("sN: joins at merge step N")
-    ax.legend(
-        handles,
-        names,
-        loc="upper center",
-        bbox_to_anchor=(0.5, 0.0),
-        ncol=min(len(names), 4),
-        fontsize=8,
-        frameon=False,
-    )
+    legend_below(fig, ax, handles, names, ticks=False)
 
 
 def formation_positions(formation: Formation) -> tuple[np.ndarray, str]:
@@ -413,7 +556,8 @@ def draw_spec_formation(
         _, structure, _ = _roles(formation)
         title = (
             f"{formation.name}: {formation.n} agents, {formation.m} edges, "
-            f"{formation.formation_class}, {structure}"
+            f"{formation.formation_class}, "
+            + (structure if structure != "none" else "no leader structure")
         )
         if source == "sketch":
             title += " (no realization: the sketch is drawn)"
@@ -423,286 +567,3 @@ def draw_spec_formation(
         formation, pos, path, merge=merge if merge.steps else None, title=title, labels=labels
     )
     return info, source
-
-
-# ----------------------------------------------------------- trajectories
-def _subsample(t_len: int) -> np.ndarray:
-    if t_len <= TRAJECTORY_MAX_POINTS:
-        return np.arange(t_len)
-    return np.unique(np.linspace(0, t_len - 1, TRAJECTORY_MAX_POINTS).round().astype(int))
-
-
-def plot_trajectories(
-    formation: Formation,
-    target: np.ndarray,
-    runs: Sequence[np.ndarray],
-    path: str | os.PathLike[str],
-    *,
-    title: str | None = None,
-) -> PlotInfo:
-    """Agent trajectories as in the paper's Fig. 6, written to ``path``.
-
-    Parameters
-    ----------
-    formation : Formation
-    target : ndarray, shape (n, 2)
-        The target shape; drawn dotted, aligned (by the formation's trivial
-        motions, :func:`hetform.geometry.constraints.align`) to each run's final positions,
-        so a run that converged ends on it.
-    runs : sequence of ndarray, each of shape (T_r, n, 2)
-        Positions over time, agents in formation order, ``T_r >= 1``.
-    path : str or PathLike
-        ``.png``, ``.svg`` or ``.pdf``.
-    title : str, optional
-
-    Returns
-    -------
-    PlotInfo
-        ``artists`` per run: ``n`` trajectory lines + 1 set of start circles
-        + 1 set of end stars, plus, when the formation has edges, the initial
-        shape (dashed), the final shape (solid) and the aligned target (dotted).
-
-    Raises
-    ------
-    ValueError
-        Unknown suffix, no runs, a run or the target of the wrong shape, a
-        non-finite target or non-finite initial positions.
-
-    Notes
-    -----
-    One colour per agent (the paper's blue, green, red, yellow, magenta, cyan
-    for up to six agents).  A run that becomes non-finite (diverged) is drawn
-    up to its last finite step, which is marked with a cross, not a star.  At most :data:`TRAJECTORY_MAX_POINTS` points per
-    trajectory are drawn.  SVG ids: ``traj-r-i``, ``start-r``, ``end-r``,
-    ``initial-r``, ``final-r``, ``target-r`` (run ``r``, agent ``i``).
-    """
-    fmt = output_format(path)
-    n = formation.n
-    tgt = checked_points("target", target, n)
-    arrs, stopped = _drawable_runs(runs, n)
-    seg_idx = [(e.tail, e.head) for e in formation.edges]
-    aligned = [align(formation.formation_class, tgt, a[-1]) for a in arrs]
-    every = np.concatenate([a.reshape(-1, 2) for a in arrs] + aligned)
-    width, height, pad = fit_size(every, FORMATION_LONG_PX)
-    colours = _agent_colours(n)
-    if title is None:
-        title = f"{formation.name}: trajectories of {n} agents" + (
-            f", {len(arrs)} runs" if len(arrs) > 1 else ""
-        )
-    with reproducible_style():
-        fig = new_figure(width, height)
-        ax = _trajectory_axes(fig, every, pad)
-        lw = 1.5 if n <= LABELS_MAX_AGENTS else 0.7
-        for r, a in enumerate(arrs):
-            _draw_run(ax, r, a, colours, lw, r in stopped)
-            if seg_idx:
-                _draw_run_shapes(ax, r, a, aligned[r], seg_idx)
-        _trajectory_legend(ax, formation, colours, bool(stopped), bool(seg_idx))
-        ax.set_title(title, fontsize=10)
-        ax.tick_params(labelsize=8)
-        return save_figure(fig, ax, path, fmt)
-
-
-def _drawable_runs(runs: Sequence[np.ndarray], n: int) -> tuple[list[np.ndarray], set[int]]:
-    """The runs as float arrays, each cut at its first non-finite step, and which were cut.
-
-    Raises
-    ------
-    ValueError
-        No runs, a run of the wrong shape, or non-finite initial positions.
-    """
-    arrs: list[np.ndarray] = []
-    stopped: set[int] = set()
-    if len(runs) == 0:
-        raise ValueError("runs is empty: give at least one trajectory")
-    for r, run in enumerate(runs):
-        a = np.asarray(run, dtype=float)
-        if a.ndim != 3 or a.shape[1:] != (n, 2) or a.shape[0] < 1:
-            raise ValueError(f"run {r} must have shape (T, {n}, 2) with T >= 1, not {a.shape}")
-        finite = np.all(np.isfinite(a), axis=(1, 2))
-        if not finite[0]:
-            raise ValueError(f"run {r} has non-finite initial positions")
-        if not finite.all():  # a diverged run: draw it up to its last finite step
-            a = a[: int(np.argmin(finite))]
-            stopped.add(r)
-        arrs.append(a)
-    return arrs, stopped
-
-
-def _trajectory_axes(fig: Any, every: np.ndarray, pad: float) -> Any:
-    """Equal-aspect axes spanning the points ``every`` plus ``pad``."""
-    ax = fig.add_axes((0.08, 0.12, 0.88, 0.8))
-    ax.set_aspect("equal", adjustable="box")
-    lo, hi = every.min(axis=0) - pad, every.max(axis=0) + pad
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    return ax
-
-
-def _draw_run(
-    ax: Any, r: int, a: np.ndarray, colours: Sequence[Any], lw: float, stopped: bool
-) -> None:
-    """Run ``r``: one line per agent, circles at the starts, stars (crosses: stopped) at the ends."""
-    n = a.shape[1]
-    keep = _subsample(a.shape[0])
-    for i in range(n):
-        ax.plot(a[keep, i, 0], a[keep, i, 1], color=colours[i], lw=lw, gid=f"traj-{r}-{i}")
-    ax.scatter(
-        a[0, :, 0],
-        a[0, :, 1],
-        s=36,
-        facecolors="none",
-        edgecolors=colours,
-        linewidths=1.2,
-        zorder=4,
-        gid=f"start-{r}",
-    )
-    ax.scatter(
-        a[-1, :, 0],
-        a[-1, :, 1],
-        s=90 if not stopped else 60,
-        marker="*" if not stopped else "x",
-        c=colours,
-        zorder=5,
-        gid=f"end-{r}",
-    )
-
-
-def _draw_run_shapes(
-    ax: Any, r: int, a: np.ndarray, aligned: np.ndarray, seg_idx: Sequence[tuple[int, int]]
-) -> None:
-    """Run ``r``'s initial shape (dashed), final shape (solid) and aligned target (dotted)."""
-    from matplotlib.collections import LineCollection
-
-    for name, pts, style, colour in (
-        ("initial", a[0], "--", "0.35"),
-        ("final", a[-1], "-", "0.1"),
-        ("target", aligned, ":", "#2ca02c"),
-    ):
-        ax.add_collection(
-            LineCollection(
-                [(pts[i], pts[j]) for i, j in seg_idx],
-                linestyles=style,
-                colors=colour,
-                linewidths=0.9 if name != "target" else 1.4,
-                zorder=3,
-                gid=f"{name}-{r}",
-            )
-        )
-
-
-def _trajectory_legend(
-    ax: Any, formation: Formation, colours: Sequence[Any], stopped: bool, shapes: bool
-) -> None:
-    """Legend below the axes: start, end (last finite position), the shapes, the agents."""
-    from matplotlib.lines import Line2D
-
-    n = formation.n
-    handles: list[Any] = [
-        Line2D([], [], ls="none", marker="o", mfc="none", mec="0.2", ms=7),
-        Line2D([], [], ls="none", marker="*", color="0.2", ms=10),
-    ]
-    names = ["start", "end"]
-    if stopped:
-        handles.append(Line2D([], [], ls="none", marker="x", color="0.2", ms=8))
-        names.append("last finite position")
-    if shapes:
-        handles += [
-            Line2D([], [], ls="--", color="0.35"),
-            Line2D([], [], ls="-", color="0.1"),
-            Line2D([], [], ls=":", color="#2ca02c", lw=1.4),
-        ]
-        names += ["initial shape", "final shape", "target (aligned to the end)"]
-    if n <= 12:
-        handles += [Line2D([], [], color=colours[i], lw=2.5) for i in range(n)]
-        names += list(formation.ids)
-    ax.legend(
-        handles,
-        names,
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.06),
-        ncol=min(len(names), 6),
-        fontsize=8,
-        frameon=False,
-    )
-
-
-# ------------------------------------------------------------------ basin
-def plot_basin(
-    sigmas: Sequence[float],
-    fractions: Mapping[str, Sequence[float]],
-    path: str | os.PathLike[str],
-    *,
-    title: str | None = None,
-    xlabel: str = "perturbation σ (relative to the target's diameter)",
-) -> PlotInfo:
-    """Fraction of runs per outcome against the perturbation size, written to ``path``.
-
-    Parameters
-    ----------
-    sigmas : sequence of float
-        The perturbation sizes (x axis), finite, at least one.
-    fractions : mapping of str to sequence of float
-        Outcome name -> fraction of runs per sigma (same length as
-        ``sigmas``), each in [0, 1].  One line per outcome, in mapping order.
-    path : str or PathLike
-        ``.png``, ``.svg`` or ``.pdf``.
-    title, xlabel : str, optional
-
-    Returns
-    -------
-    PlotInfo
-        ``artists`` = the number of outcomes (one line with markers each).
-
-    Raises
-    ------
-    ValueError
-        Unknown suffix, no sigmas or outcomes, lengths that differ, values
-        that are not finite or fractions outside [0, 1].
-
-    Notes
-    -----
-    SVG ids: ``outcome-k`` for the k-th outcome.
-    """
-    fmt = output_format(path)
-    x = np.asarray(sigmas, dtype=float)
-    if x.ndim != 1 or x.size == 0 or not np.all(np.isfinite(x)):
-        raise ValueError("sigmas must be a non-empty sequence of finite numbers")
-    if not fractions:
-        raise ValueError("fractions is empty: give at least one outcome")
-    ys: list[np.ndarray] = []
-    for name, vals in fractions.items():
-        y = np.asarray(vals, dtype=float)
-        if y.shape != x.shape:
-            raise ValueError(
-                f"outcome {name!r} has {y.size} fractions for {x.size} sigmas; give one per sigma"
-            )
-        if not np.all(np.isfinite(y)) or np.any(y < 0) or np.any(y > 1):
-            raise ValueError(f"outcome {name!r}: fractions must lie in [0, 1]")
-        ys.append(y)
-    order = np.argsort(x, kind="stable")
-    with reproducible_style():
-        import matplotlib
-
-        fig = new_figure(800, 500)
-        ax = fig.add_axes((0.1, 0.12, 0.62, 0.78))
-        cmap = matplotlib.colormaps["tab10"]
-        for k, (name, y) in enumerate(zip(fractions, ys)):
-            ax.plot(
-                x[order],
-                y[order],
-                marker="o",
-                ms=5,
-                lw=1.6,
-                color=cmap(k % 10),
-                label=name,
-                gid=f"outcome-{k}",
-            )
-        ax.set_ylim(-0.03, 1.03)
-        ax.set_xlabel(xlabel, fontsize=9)
-        ax.set_ylabel("fraction of runs", fontsize=9)
-        ax.grid(True, color="0.9")
-        ax.tick_params(labelsize=8)
-        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
-        ax.set_title(title or "outcome of perturbed runs", fontsize=10)
-        return save_figure(fig, ax, path, fmt)

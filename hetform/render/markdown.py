@@ -48,7 +48,7 @@ def gains_markdown(g: GainsReport, *, pictures: Sequence[tuple[int, str]] = ()) 
         out += [f"- {finding_line(g.path, x)}" for x in g.findings]
         return "\n".join(out) + "\n"
     lo, hi = res.search_range
-    _formation_section(out, g.check, f)
+    formation_section(out, g.check, f)
     _merge_section(out, g, res, lo, hi)
     if res.final is not None:
         _final_section(out, res, res.final, f, lo, hi)
@@ -71,7 +71,7 @@ def _root_locus_section(out: list[str], pictures: Sequence[tuple[int, str]]) -> 
         out.append(f"### Step {step}\n\n![root locus of step {step}]({path})\n")
 
 
-def _formation_section(out: list[str], rep: FileReport, f: Formation) -> None:
+def formation_section(out: list[str], rep: FileReport, f: Formation) -> None:
     """Append the "Formation" section: class, rank, persistence, the target shape's table."""
     assert rep.generic is not None and rep.persistence is not None and rep.shape is not None
     out.append("## Formation\n")

@@ -18,6 +18,7 @@ from hetform.core.model import Finding
 from hetform.geometry.structure import CASE_DESCRIPTIONS
 from hetform.render.cells import (
     GAINS_COLUMNS,
+    GAINS_LEGEND,
     ROBUST_LIST_LIMIT,
     ROBUST_MERGE_COLUMNS,
     ROBUST_MERGE_LEGEND,
@@ -141,12 +142,23 @@ def _tables(rep: FileReport, console: Console) -> None:
     inf = rep.infinitesimal
     if inf is not None:
         # the dense SVD's tail, or the sparse estimates of a construction (as in the JSON)
-        tail = inf.singular_values[-3:] if inf.method == "svd" else inf.smallest_singular_values
+        # at full rank the singular values past the rank belong to redundant constraints
+        full = inf.rank == inf.required_rank
+        counted = list(inf.singular_values[: inf.rank] if full else inf.singular_values)
+        tail = counted[-3:] if inf.method == "svd" else inf.smallest_singular_values
         sv = (
             "smallest singular values " + ", ".join(f"{x:.3g}" for x in tail)
             if tail
             else "singular values not computed"
         )
+        dependent = len(inf.singular_values) - inf.rank if inf.method == "svd" and full else 0
+        if dependent > 0:
+            # a redundant constraint's row depends on the others: its singular value is 0
+            # up to rounding, which is no degeneracy of the shape
+            sv += (
+                f", and {dependent} at rounding level from {dependent} redundant "
+                f"constraint{'s' if dependent > 1 else ''}"
+            )
         how = "" if inf.method == "svd" or not tail else f" by {inf.singular_value_method}"
         console.print(
             f"rank at the target shape: {inf.rank}/{inf.required_rank} ({sv}{how}; "
@@ -207,12 +219,15 @@ def render_gains_text(reports: Sequence[GainsReport], console: Console) -> None:
                 for row in rows:
                     t.add_row(*[row[c] for c in cols])
                 console.print(t)
+            console.print(GAINS_LEGEND, highlight=False, markup=False)
             _small_gain_text(res, console)
             if res.final is not None:
                 _final_text(g, console)
         print_findings(console, g.path, g.findings)
 
 
+#: At most this many violated edges and explanation lines per undesired or moving outcome.
+NOTE_ITEMS = 8
 #: At most this many steps' small-gain reasons in the text report (all of them in JSON).
 SMALL_GAIN_LINES = 8
 
@@ -351,11 +366,18 @@ def render_simulate_text(path: str, sim: object, formation: object, console: Con
             notes.setdefault(key, (r, c))
     for (o, edges), (run, cl) in notes.items():
         st = "stable" if getattr(run, "stable", None) else "unstable"
-        console.print(
-            f"{o} ({st}): violates {', '.join(edges)}; " + "; ".join(getattr(cl, "notes", ())),
-            highlight=False,
-            markup=False,
+        shown = list(edges[:NOTE_ITEMS]) + (
+            [f"... and {len(edges) - NOTE_ITEMS} more"] if len(edges) > NOTE_ITEMS else []
         )
+        console.print(f"{o} ({st}): violates {', '.join(shown)}", highlight=False, markup=False)
+        why = list(getattr(cl, "notes", ()))
+        for line in why[:NOTE_ITEMS]:  # one line each: the common velocity, then per agent
+            console.print(f"  {line}", highlight=False, markup=False)
+        if len(why) > NOTE_ITEMS:
+            console.print(
+                f"  ... and {len(why) - NOTE_ITEMS} more (all in --format json)",
+                highlight=False, markup=False,
+            )  # fmt: skip
     console.print(
         f"horizon t_end = {sim.t_end:.4g}, convergence tolerance {sim.tol:g} on every "
         f"constraint error; {sim.method} (rtol {sim.tolerances.get('rtol', 0):g}), "

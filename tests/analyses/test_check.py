@@ -329,7 +329,7 @@ def test_not_rigid_finding_names_rank_and_motion(reports):
     assert "generic rank 5 but needs 6" in f["message"]
     assert "2n-2 for n = 4" in f["message"]
     assert "add 1 independent constraint" in f["message"]
-    assert "D can move" in f["message"]
+    assert "D swings about C" in f["message"]  # D's one edge D->C: it turns about C
 
 
 def test_not_persistent_finding_names_r3_at_its_first_edge(reports):
@@ -507,3 +507,23 @@ def test_stability_realizations_message_says_whether_any_realization_is_left():
     (f,) = [x for x in three.findings if x.rule == "stability-realizations"]
     assert "2 of the 2 realizations" in f.message and "(#0, #1)" in f.message
     assert f.message.endswith("the formation can settle in none of them")
+
+
+def test_long_enumerations_in_findings_are_counted_not_listed():
+    # 256 realizations, 128 of them unstable: formerly all 128 numbers inline (224 at 200
+    # agents); now the first LIST_LIMIT and a count, the full list in the JSON's data
+    from hetform.analyses.check import LIST_LIMIT, check_formation
+    from hetform.analyses.generate import grow
+
+    f = grow(40, seed=3, gains=1.0)
+    rep = check_formation(f)
+    found = [x for x in rep.findings if x.rule == "stability-realizations"]
+    if not found:
+        pytest.skip("this formation has no unstable other realization")
+    msg = found[0].message
+    listed = msg.split("(", 1)[1].split("...")[0]
+    assert listed.count("#") == LIST_LIMIT
+    hidden = int(msg.split("... and ")[1].split(" more")[0])
+    total = int(msg.split(" of the ")[0])
+    assert hidden == total - LIST_LIMIT
+    assert sum(not r.stable for r in rep.realization_stability) == total

@@ -274,7 +274,9 @@ def test_unknown_rule_in_config_exits_2(cwd):
     assert r.exit_code == 2
     err = _flat(r.stderr)
     assert ".hetform.toml: key `ignore`: unknown rule id 'persistance-inconsistent'" in err
-    assert "known ids:" in err and "persistence-inconsistent" in err and "yaml-syntax" in err
+    # no wall of 52 ids: the nearest one (formerly every id, no suggestion)
+    assert "did you mean `persistence-inconsistent`?" in err
+    assert "yaml-syntax" not in err
     assert r.stdout == ""
 
 

@@ -307,7 +307,11 @@ def test_gains_six_agents_json(in_root):
 def test_gains_report_markdown(tmp_path, in_root):
     out = tmp_path / "report" / "out.md"
     r = invoke("gains", "specs/six-agents.yaml", "--report", out)
+    assert r.exit_code == 2 and "does not exist" in r.output  # no folder made silently
+    out.parent.mkdir()
+    r = invoke("gains", "specs/six-agents.yaml", "--report", out)
     assert r.exit_code == 0
+    assert f"wrote {out}" in r.stderr
     md = out.read_text(encoding="utf-8")
     assert md.startswith("# Stability report: six-agents\n")
     assert "## Merge steps" in md
@@ -542,3 +546,11 @@ def test_gains_plot_into_a_file_is_a_usage_error(tmp_path):
     r = invoke("gains", SPECS_DIR / "triangle.yaml", "--plot", blocker / "loci")
     assert r.exit_code == 2
     assert "cannot write" in _flat(r.stderr)
+
+
+@pytest.mark.parametrize("gain", ["0", "-1", "nan"])
+def test_generate_refuses_a_gain_check_would_reject(tmp_path, gain):
+    # formerly `generate --gain 0` wrote a spec that `check` then rejected
+    out = tmp_path / "g.yaml"
+    r = invoke("generate", "-n", "5", "--gain", gain, "-o", out)
+    assert r.exit_code == 2 and "positive" in r.stderr and not out.exists()

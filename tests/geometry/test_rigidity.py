@@ -227,7 +227,9 @@ def test_flexible_motion_is_described():
     f = formation("dbb", [(0, 0), (1, 0), (0, 1)], "A->B B->A C->A")
     r = infinitesimal_rigidity(f)
     (mo,) = r.motions
-    assert mo.description == "C can move along (0.00, 1.00) relative to A, B"
+    # C keeps its bearing to A (C->A): it can only slide along the line AC, (0, 1)
+    assert mo.description == "C slides along its bearing to A"
+    assert mo.velocities[2] == pytest.approx((0.0, 1.0))
     assert mo.moving == (2,) and mo.fixed == (0, 1)
     R = rigidity_matrix(f)
     assert np.abs(R @ np.ravel(mo.velocities)).max() < 1e-12
@@ -238,8 +240,10 @@ def test_flexible_motion_is_described():
 @pytest.mark.parametrize(
     "kinds,text",
     [
-        ("dddd", "C (1.00, 0.00), D (1.00, 0.00) can move together relative to A, B"),
-        ("bbbb", "C (0.00, 1.00), D (0.00, 1.00) can move together relative to A, B"),
+        # the shear: C turns about B on B->C, D about A on D->A (both move along (1, 0))
+        ("dddd", "C swings about B and D swings about A"),
+        # the stretch: C along B's bearing B->C, D along its own D->A (both along (0, 1))
+        ("bbbb", "C slides along B's bearing and D slides along its bearing to A"),
     ],
 )
 def test_square_flex_is_described_modulo_rotation_or_scaling(kinds, text):
@@ -258,7 +262,11 @@ def test_motions_span_the_nontrivial_kernel():
     r = infinitesimal_rigidity(f)
     assert len(r.motions) == 3
     V = np.array([m.vector for m in r.motions]).T
-    assert np.allclose(V.T @ V, np.eye(3))
+    # unit vectors, orthogonal to the trivial motions, independent: a basis of the
+    # non-trivial kernel (orthonormal only if the simplest motions happen to be)
+    assert np.allclose(np.linalg.norm(V, axis=0), 1.0)
+    assert np.abs(trivial_motions(f).T @ V).max() < 1e-12
+    assert np.linalg.svd(V, compute_uv=False).min() > 1e-3
     assert np.abs(rigidity_matrix(f) @ V).max() < 1e-12
 
 
@@ -276,7 +284,8 @@ def test_perpendicular_distance_and_bearing_edges_are_diagnosed():
         "constraint"
     )
     assert r.shape_dependent_edges == (3,)
-    assert r.motions[0].description == "C can move along (0.71, -0.71) relative to A, B"
+    # C's one free direction (0.71, -0.71) is perpendicular to AC and along BC
+    assert r.motions[0].description == "C swings about A and slides along B's bearing"
     # a generic perturbation of C restores rigidity
     assert infinitesimal_rigidity(f, [(0, 0), (2, 0), (1.1, 1)]).rigid
 
@@ -290,7 +299,7 @@ def test_two_distance_edges_along_one_line_are_diagnosed():
         "C: distance edges C->A and C->B lie along one line at the target shape, so their "
         "rows are parallel: C can move along (0.00, 1.00) without changing any constraint"
     )
-    assert r.motions[0].description == "C can move along (0.00, 1.00) relative to A, B"
+    assert r.motions[0].description == "C swings about A and B"  # (0, 1), across AB
 
 
 def test_own_degeneracy_is_local_only():
@@ -368,7 +377,7 @@ def test_construction_method_reports_motion_and_step():
     r = infinitesimal_rigidity(f, method="construction", order=[0, 1, 2])
     assert r.method == "construction" and r.rank == 3 and not r.rigid
     assert r.singular_values == () and r.sigma_max is None
-    assert r.motions[0].description == "C can move along (0.71, -0.71) relative to A, B"
+    assert r.motions[0].description == "C swings about A and slides along B's bearing"
 
 
 def test_construction_diagnoses_a_block_the_local_check_misses():
@@ -431,7 +440,7 @@ def test_result_to_dict_is_plain():
     f = formation("dbb", [(0, 0), (1, 0), (0, 1)], "A->B B->A C->A")
     d = document(infinitesimal_rigidity(f))
     assert d["rigid"] is False and d["rank"] == 3
-    assert d["motions"][0]["description"] == "C can move along (0.00, 1.00) relative to A, B"
+    assert d["motions"][0]["description"] == "C slides along its bearing to A"
     assert all(type(x) is float for x in d["singular_values"])
 
 

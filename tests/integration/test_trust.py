@@ -413,6 +413,7 @@ def test_a_motion_that_cannot_be_described_keeps_the_verdict(monkeypatch):
     def broken(*args, **kwargs):
         raise np.linalg.LinAlgError("Singular matrix")
 
+    monkeypatch.setattr(rig, "describe_motions", broken)  # the basis, then each vector
     monkeypatch.setattr(rig, "describe_motion", broken)
     rep = check_formation(collinear_beyond())
     assert rep.status == "failed" and rep.infinitesimal.rank == 3

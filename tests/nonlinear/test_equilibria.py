@@ -217,9 +217,17 @@ def test_cli_equilibria_json():
 
 def test_cli_equilibria_six_agents_reports_attractive_undesired():
     r = CliRunner().invoke(app, ["equilibria", SIX, "--starts", "0"])
-    # with the realizations only: the flipped realization #3 is stable -> exit 1
-    assert r.exit_code == 1, r.output
+    # with the realizations only: the flipped realization #3 is stable; the search ran: exit 0
+    assert r.exit_code == 0, r.output
     assert "realization #3" in r.stdout and "attractive besides the desired shape" in r.stdout
+    # a CI gate on it: exit 1; on kinds that are not there (no moving formation, the
+    # desired shape stable): exit 0
+    gate = CliRunner().invoke(app, ["equilibria", SIX, "--starts", "0", "--fail-on", "realization"])
+    assert gate.exit_code == 1, gate.output
+    calm = CliRunner().invoke(
+        app, ["equilibria", SIX, "--starts", "0", "--fail-on", "moving,unstable-target"]
+    )
+    assert calm.exit_code == 0, calm.output
 
 
 def test_cli_equilibria_needs_gains():

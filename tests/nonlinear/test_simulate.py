@@ -299,3 +299,21 @@ def test_split_names_stay_importable_from_simulate_and_are_defined_once():
         assert getattr(sim, name) is getattr(results, name), name
         assert name in sim.__all__
     assert sim.Engine is engine.Engine
+
+
+def test_cli_simulate_fail_on_gates_only_the_listed_outcomes(tmp_path):
+    # a run started at the two-agent pair's moving configuration (docs/theory.md 14.2,
+    # A (2.418, 0), B (1.582, 0)) does not settle in the horizon: the report says so and the
+    # exit code is 0 unless --fail-on names that outcome (formerly exit 1 on any such run)
+    init = tmp_path / "init.yaml"
+    init.write_text("A: [2.418, 0]\nB: [1.582, 0]\n", encoding="utf-8")
+    base = ["simulate", "specs/two-agents-moving.yaml", "--initial", str(init), "-f", "json"]
+    r = CliRunner().invoke(app, base)
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout)["summary"]
+    assert summary["desired"] == 0.0 and summary["unsettled"] == 1.0
+    assert CliRunner().invoke(app, [*base, "--fail-on", "unsettled"]).exit_code == 1
+    assert CliRunner().invoke(app, [*base, "--fail-on", "any"]).exit_code == 1
+    assert CliRunner().invoke(app, [*base, "--fail-on", "moving,undesired"]).exit_code == 0
+    bad = CliRunner().invoke(app, [*base, "--fail-on", "diverged"])
+    assert bad.exit_code == 2 and "write some of" in bad.output

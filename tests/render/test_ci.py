@@ -210,6 +210,7 @@ def test_junit_parses_and_counts(reports):
 # ================================================================== options
 def test_output_writes_file_and_prints_nothing(tmp_path):
     out = tmp_path / "sub" / "report.xml"
+    out.parent.mkdir()  # a missing folder is a usage error (tests/cli/test_common.py)
     r = invoke("check", "-f", "junit", "--output", out, "specs/not-rigid.yaml")
     assert r.exit_code == 1
     assert r.stdout == ""
@@ -278,7 +279,7 @@ def test_stdin_empty_and_undecodable():
 
 
 # ==================================================================== rules
-_PREFIXES = "spec|yaml|ignore|shape|rigidity|persistence|leader|merge|stability|gains"
+_PREFIXES = "spec|yaml|ignore|shape|rigidity|persistence|leader|merge|stability|gains|design"
 #: A rule id is the first string argument of a call (``Finding("rule", ...)``, ``finding_at(``,
 #: the loader's helpers) or a ``rule=`` keyword; other literals with these prefixes are not rules.
 _EMITTED = re.compile(rf"(?:\(\s*|\brule=)\"((?:{_PREFIXES})-[a-z0-9-]+)\"")

@@ -21,14 +21,14 @@ from hetform.io.spec import load_spec
 from hetform.render import draw
 from hetform.render.draw import (
     LABELS_MAX_AGENTS,
-    TRAJECTORY_MAX_POINTS,
     draw_formation,
     draw_spec_formation,
     edge_label,
+    formation_figure,
     formation_positions,
-    plot_basin,
-    plot_trajectories,
+    label_angles,
 )
+from hetform.render.figure import DPI, EDGE_MARGIN_PX, MIN_SIDE_PX, reproducible_style
 
 ROOT = Path(__file__).resolve().parents[2]
 SIX = ROOT / "specs" / "six-agents.yaml"
@@ -191,6 +191,123 @@ def test_no_realization_draws_the_sketch_and_says_so(tmp_path):
     assert source == "circle" and np.allclose(np.hypot(*pos.T), 1.0)
 
 
+# ------------------------------------------------------- labels clear of the arrows
+LITERATURE = ROOT / "tests" / "literature"
+#: Specs whose old drawing put a label on an arrowhead (id or step beside a head arriving
+#: up-right, or the label of a short edge on its own head), and others.
+CLEAR_SPECS = [
+    *sorted((ROOT / "specs").glob("*.yaml")),
+    LITERATURE / "whiteley-prism-concurrent.yaml",  # a short edge V1->V4
+    LITERATURE / "pyrigi-k23.yaml",
+    LITERATURE / "pyrigi-k4-circular.yaml",
+    LITERATURE / "pyrigi-wheel4.yaml",
+    LITERATURE / "bolker-k33-ellipse.yaml",
+    # edge labels on top of each other in the old drawing
+    LITERATURE / "chen-fig5-unilateral.yaml",
+    LITERATURE / "eren-bearing-overbraced.yaml",
+    LITERATURE / "pyrigi-k33-plus-edge.yaml",
+    LITERATURE / "pyrigi-prism-flexible.yaml",
+]
+
+
+def _drawn(f, **kw):
+    """The figure of :func:`draw_spec_formation`'s drawing of ``f``, drawn once (so every
+    position is final), and its axes."""
+    pos, _ = formation_positions(f)
+    with reproducible_style():
+        fig, ax = formation_figure(f, pos, merge=merge_order(f), **kw)
+        fig.canvas.draw()
+    return fig, ax
+
+
+def _arrowheads(ax) -> list[tuple[str, object]]:
+    """``(edge gid, display bbox of its arrowhead)``: the filled part of each arrow."""
+    from matplotlib.path import Path as MPath
+    from matplotlib.transforms import Bbox
+
+    out = []
+    for patch in ax.patches:
+        if not (patch.get_gid() or "").startswith("edge-"):
+            continue
+        paths, fillable = patch._get_path_in_displaycoord()
+        for path, fill in zip(paths, fillable):
+            if fill:
+                v = (
+                    path.vertices
+                    if path.codes is None
+                    else path.vertices[path.codes != MPath.CLOSEPOLY]
+                )
+                out.append((patch.get_gid(), Bbox.from_extents(*v.min(axis=0), *v.max(axis=0))))
+    return out
+
+
+@pytest.mark.parametrize("spec", CLEAR_SPECS, ids=[p.stem for p in CLEAR_SPECS])
+def test_labels_are_clear_of_every_arrowhead_and_of_each_other(spec):
+    f = load_spec(spec).formation
+    assert f is not None
+    fig, ax = _drawn(f)
+    heads = _arrowheads(ax)
+    assert len(heads) == f.m  # one head per edge
+    renderer = fig.canvas.get_renderer()
+    texts = [t for t in ax.texts if re.match(r"(id|step|label)-\d+$", t.get_gid() or "")]
+    assert len(texts) >= f.n + f.m
+    on_heads = [
+        (t.get_gid(), edge)
+        for t in texts
+        for edge, box in heads
+        if t.get_window_extent(renderer).overlaps(box)
+    ]
+    assert on_heads == []
+    boxes = [(t.get_gid(), t.get_window_extent(renderer)) for t in texts]
+    on_each_other = [
+        (a, b) for k, (a, x) in enumerate(boxes) for b, y in boxes[k + 1 :] if x.overlaps(y)
+    ]
+    assert on_each_other == []
+
+
+def test_label_angles_lie_in_the_widest_free_angle():
+    # A at the origin with edges to B (east) and C (north): the free angle is the 270
+    # degrees from north round to east; the id at one third of it, the step at two thirds
+    agents = [("A", "distance", (0, 0)), ("B", "bearing", (2, 0)), ("C", "bearing", (0, 2))]
+    f = make_formation(agents, [("A", "B"), ("A", "C"), ("B", "A")])
+    p = np.array([a.position for a in f.agents], dtype=float)
+    id_a, step_a = label_angles(f, p, 0)
+    # the arcs A->B / B->A leave A at +-atan(0.18 * 2 / 1) about east; C is straight north
+    east = math.atan2(-0.18 * 2, 1.0)  # the lower arc leaves A below east
+    free = (east - math.pi / 2) % (2 * math.pi)
+    assert math.degrees(free) > 200
+    assert id_a % (2 * math.pi) == pytest.approx(math.pi / 2 + free / 3)
+    assert step_a % (2 * math.pi) == pytest.approx((math.pi / 2 + 2 * free / 3) % (2 * math.pi))
+    lone = make_formation([("A", "distance", (0, 0)), ("B", "distance", (1, 0))], [])
+    assert label_angles(lone, np.array([[0.0, 0], [1, 0]]), 0) == (math.pi / 4, 5 * math.pi / 4)
+
+
+def test_title_of_a_drawing_without_realization_keeps_clear_of_the_edges():
+    # a tall chain whose distances admit no realization: the sketch is drawn, the title
+    # says so and is longer than the picture (MIN_SIDE_PX) is wide; the old title ran
+    # past both edges
+    agents = [("A", "distance", (0, 0)), ("B", "distance", (0.3, 3)), ("C", "distance", (0, 6))]
+    f = make_formation(
+        agents,
+        [("A", "B", 1.0), ("A", "C", 5.0), ("B", "C", 1.0)],
+        name="no-realization-tall-chain",
+    )
+    pos, source = formation_positions(f)
+    assert source == "sketch"
+    title = (
+        f"{f.name}: 3 agents, 3 edges, distance-only, leader-first-follower "
+        "(no realization: the sketch is drawn)"
+    )
+    fig, ax = _drawn(f, title=title)
+    width = fig.get_size_inches()[0] * DPI
+    assert width == MIN_SIDE_PX
+    box = ax.title.get_window_extent(fig.canvas.get_renderer())
+    assert box.x0 >= EDGE_MARGIN_PX - 0.5 and box.x1 <= width - EDGE_MARGIN_PX + 0.5
+    assert " ".join(ax.title.get_text().split()) == title  # wrapped, not cut
+    legend = ax.get_legend().get_window_extent(fig.canvas.get_renderer())
+    assert legend.x0 >= 0 and legend.x1 <= width
+
+
 def test_labels_can_be_switched_off(six, tmp_path):
     out = tmp_path / "six.svg"
     pos, _ = formation_positions(six)
@@ -262,137 +379,6 @@ def test_unwritable_folder_raises_oserror(six, tmp_path):
     with pytest.raises(OSError):
         draw_formation(six, pos, tmp_path / "file" / "six.png")
     no_leftovers(tmp_path, {"file"})
-
-
-# ----------------------------------------------------------- trajectories
-def synthetic_runs(target: np.ndarray, runs: int, steps: int, seed: int = 0) -> list[np.ndarray]:
-    """Straight lines from a perturbed shape to the target translated by (1, 1)."""
-    rng = np.random.default_rng(seed)
-    s = np.linspace(0.0, 1.0, steps)[:, None, None]
-    out = []
-    for _ in range(runs):
-        start = target + rng.normal(scale=1.5, size=target.shape)
-        out.append((1 - s) * start + s * (target + 1.0))
-    return out
-
-
-def test_plot_trajectories_png_and_svg(six, tmp_path):
-    target, _ = formation_positions(six)
-    runs = synthetic_runs(target, 2, 200)
-    info = plot_trajectories(six, target, runs, tmp_path / "t.png")
-    assert png_size(tmp_path / "t.png") == (info.width_px, info.height_px)
-    # per run: n trajectories + start circles + end stars + initial, final and target shapes
-    assert info.artists == 2 * (six.n + 2 + 3)
-    info2 = plot_trajectories(six, target, runs, tmp_path / "t.svg")
-    assert info2.artists == info.artists
-    ids = svg_ids(svg_tree(tmp_path / "t.svg"))
-    assert count(ids, "traj") == 2 * six.n
-    for name in ("start", "end", "initial", "final", "target"):
-        assert count(ids, name) == 2, name
-    # each trajectory runs from its agent's start circle to its end star
-    use = "{http://www.w3.org/2000/svg}use"
-    for r in range(2):
-        starts = [
-            (float(u.get("x", "0")), float(u.get("y", "0"))) for u in ids[f"start-{r}"].iter(use)
-        ]
-        ends = [(float(u.get("x", "0")), float(u.get("y", "0"))) for u in ids[f"end-{r}"].iter(use)]
-        assert len(starts) == len(ends) == six.n
-        for i in range(six.n):
-            d = numbers(
-                next(ids[f"traj-{r}-{i}"].iter("{http://www.w3.org/2000/svg}path")).get("d", "")
-            )
-            assert np.allclose(d[0], starts[i], atol=1e-3) and np.allclose(
-                d[-1], ends[i], atol=1e-3
-            )
-
-
-def test_long_trajectories_are_subsampled_keeping_the_ends():
-    keep = draw._subsample(10 * TRAJECTORY_MAX_POINTS + 7)
-    assert keep[0] == 0 and keep[-1] == 10 * TRAJECTORY_MAX_POINTS + 6
-    assert len(keep) <= TRAJECTORY_MAX_POINTS and np.all(np.diff(keep) > 0)
-    assert list(draw._subsample(5)) == [0, 1, 2, 3, 4]
-
-
-def test_plot_trajectories_without_edges_and_one_step(tmp_path):
-    f = make_formation([("A", "distance", (0, 0)), ("B", "bearing", (1, 0))], [])
-    target = np.array([[0.0, 0.0], [1.0, 0.0]])
-    info = plot_trajectories(f, target, [target[None]], tmp_path / "t.png")
-    assert info.artists == f.n + 2  # no shapes to draw without edges
-
-
-def test_plot_trajectories_rejects_bad_runs(six, tmp_path):
-    target, _ = formation_positions(six)
-    with pytest.raises(ValueError, match="empty"):
-        plot_trajectories(six, target, [], tmp_path / "t.png")
-    with pytest.raises(ValueError, match=r"run 0 must have shape \(T, 6, 2\)"):
-        plot_trajectories(six, target, [np.zeros((5, 5, 2))], tmp_path / "t.png")
-    run = synthetic_runs(target, 1, 10)[0]
-    run[0, 2, 1] = np.nan
-    with pytest.raises(ValueError, match="run 0 has non-finite initial"):
-        plot_trajectories(six, target, [run], tmp_path / "t.png")
-    with pytest.raises(ValueError, match=r"write \.png, \.svg or \.pdf"):
-        plot_trajectories(six, target, [run], tmp_path / "t.gif")
-    no_leftovers(tmp_path, set())
-
-
-# ------------------------------------------------------------------ basin
-def _marker_xy(group: ET.Element) -> np.ndarray:
-    """Marker centres of a scatter: ``<use x y>`` elements, or one symmetric path each."""
-    use = "{http://www.w3.org/2000/svg}use"
-    xy = [(float(u.get("x", "nan")), float(u.get("y", "nan"))) for u in group.iter(use)]
-    if not xy:
-        paths = group.iter("{http://www.w3.org/2000/svg}path")
-        xy = [tuple(numbers(p.get("d", "")).mean(axis=0)) for p in paths]
-    return np.array(xy)
-
-
-def test_diverged_run_is_drawn_up_to_its_last_finite_step(six, tmp_path):
-    target, _ = formation_positions(six)
-    run = synthetic_runs(target, 1, 10)[0]
-    run[6:, 2] = np.inf  # agent R3 blows up at step 6: steps 0..5 are drawn
-    info = plot_trajectories(six, target, [run], tmp_path / "t.svg")
-    assert info.artists == six.n + 2 + 3
-    ids = svg_ids(svg_tree(tmp_path / "t.svg"))
-    starts, ends = _marker_xy(ids["start-0"]), _marker_xy(ids["end-0"])
-    assert starts.shape == ends.shape == (six.n, 2)
-    # data -> SVG is affine: fit it on the start markers, then the ends must be step 5
-    design = np.column_stack([run[0], np.ones(six.n)])
-    coef, *_ = np.linalg.lstsq(design, starts, rcond=None)
-    assert np.allclose(design @ coef, starts, atol=1e-3)
-    assert np.allclose(np.column_stack([run[5], np.ones(six.n)]) @ coef, ends, atol=1e-2)
-
-
-def test_plot_basin(tmp_path):
-    sigmas = [0.05, 0.1, 0.2, 0.4]
-    fr = {
-        "converged": [1.0, 0.9, 0.6, 0.2],
-        "other shape": [0, 0.1, 0.3, 0.5],
-        "diverged": [0, 0, 0.1, 0.3],
-    }
-    info = plot_basin(sigmas, fr, tmp_path / "b.png")
-    assert png_size(tmp_path / "b.png") == (info.width_px, info.height_px)
-    assert info.artists == 3
-    plot_basin(sigmas, fr, tmp_path / "b.svg")
-    ids = svg_ids(svg_tree(tmp_path / "b.svg"))
-    assert count(ids, "outcome") == 3
-    line = next(ids["outcome-0"].iter("{http://www.w3.org/2000/svg}path"))
-    assert len(numbers(line.get("d", ""))) == len(sigmas)
-
-
-@pytest.mark.parametrize(
-    ("sigmas", "fractions", "match"),
-    [
-        ([], {"a": []}, "non-empty"),
-        ([0.1], {}, "fractions is empty"),
-        ([0.1, 0.2], {"a": [1.0]}, "1 fractions for 2 sigmas"),
-        ([0.1], {"a": [1.5]}, r"in \[0, 1\]"),
-        ([math.nan], {"a": [1.0]}, "finite"),
-    ],
-)
-def test_plot_basin_rejects_bad_input(sigmas, fractions, match, tmp_path):
-    with pytest.raises(ValueError, match=match):
-        plot_basin(sigmas, fractions, tmp_path / "b.png")
-    no_leftovers(tmp_path, set())
 
 
 # -------------------------------------------------------------------- cli
@@ -473,3 +459,29 @@ def test_the_figure_plumbing_stays_importable_from_draw():
 
     for name in ("FORMATS", "DPI", "MIN_SIDE_PX", "PlotInfo", "output_format"):
         assert getattr(draw, name) is getattr(figure, name), name
+
+
+def test_a_formation_without_leader_structure_is_not_drawn_with_leaders(tmp_path):
+    # a 4-robot chain (not rigid): formerly titled "distance-only, none" with three agents ringed
+    # as co-leaders in the legend
+    from hetform.io.spec import load_spec_text
+    from hetform.render.draw import draw_spec_formation, formation_figure  # noqa: F401
+
+    text = """hetform: 1
+name: chain
+agents:
+  L: {sensing: distance, position: [0.0, 0.0]}
+  F1: {sensing: distance, position: [1.3, 0.2]}
+  F2: {sensing: distance, position: [2.1, 1.1]}
+  F3: {sensing: distance, position: [3.4, 0.7]}
+edges:
+  - {from: F1, to: L}
+  - {from: F2, to: F1}
+  - {from: F3, to: F2}
+"""
+    f = load_spec_text(text).formation
+    svg = tmp_path / "chain.svg"
+    draw_spec_formation(f, svg)
+    body = svg.read_text(encoding="utf-8")
+    assert "no leader structure" in body
+    assert "co-leader" not in body and "leader (" not in body
