@@ -39,7 +39,13 @@ from hetform.core.errors import HetformError
 from hetform.core.model import DISTANCE
 from hetform.synthesis import Interval, StepSystem, default_gain
 from hetform.synthesis import settings as syn
-from hetform.synthesis.components import BlockCache, ComponentTracker
+from hetform.synthesis.components import (
+    BlockCache,
+    ComponentTracker,
+    GrowingEdge,
+    GrowingFormation,
+    NoRegister,
+)
 from hetform.synthesis.spectra import spectral_abscissa
 
 #: A unilateral step's closed-form margin and the margin :class:`StepSystem` computes when the
@@ -105,26 +111,6 @@ class Committed:
     inside: bool  # the gain lies inside one of the stabilizing intervals
 
 
-class _Edge:
-    __slots__ = ("tail", "head", "kind")
-
-    def __init__(self, tail: int, head: int, kind: str) -> None:
-        self.tail, self.head, self.kind = tail, head, kind
-
-
-class _Growing:
-    """What :class:`ComponentTracker` and :class:`StepSystem` read of a formation: ``n``, ``edges``."""
-
-    def __init__(self, n: int) -> None:
-        self.n = n
-        self.edges: list[_Edge] = []
-
-
-class _NoRegister:
-    def register(self, k: int) -> None:
-        pass
-
-
 class Growth:
     """The designed formation so far, and the exact evaluation of a step on it.
 
@@ -156,7 +142,7 @@ class Growth:
         self.lo, self.hi = gain_range
         self.ref = ref
         self.min_rate = min_rate
-        self.form = _Growing(n)
+        self.form = GrowingFormation(n)
         self.tracker = ComponentTracker(self.form)  # type: ignore[arg-type]
         self.cache = BlockCache()
         self.unit: list[np.ndarray] = []
@@ -299,7 +285,7 @@ class Growth:
         edges = ev.edges
         if ev.state is not None:
             st, cache, dirty = ev.state  # type: ignore[misc]
-            ks = [self._push(x, _NoRegister()) for x in edges]  # as in the trial: same indices
+            ks = [self._push(x, NoRegister()) for x in edges]  # as in the trial: same indices
             done, sysm = ev, None
         else:
             st, cache = self.tracker, self.cache
@@ -338,9 +324,9 @@ class Growth:
         return Committed(tuple(ks), done, self.rate, bool(cert.certified), inside)
 
     # ------------------------------------------------------------------ plumbing
-    def _push(self, x: NewEdge, st: ComponentTracker | _NoRegister) -> int:
+    def _push(self, x: NewEdge, st: ComponentTracker | NoRegister) -> int:
         kind = self.sensing[x.tail]
-        self.form.edges.append(_Edge(x.tail, x.head, kind))
+        self.form.edges.append(GrowingEdge(x.tail, x.head, kind))
         z = self.pos[x.head] - self.pos[x.tail]
         g = z / math.hypot(float(z[0]), float(z[1]))
         gg = np.outer(g, g)

@@ -36,7 +36,13 @@ import numpy as np
 
 from hetform.core.model import BEARING, DISTANCE, Formation, make_formation
 from hetform.core.threads import one_blas_thread
-from hetform.synthesis.components import BlockCache, ComponentTracker
+from hetform.synthesis.components import (
+    BlockCache,
+    ComponentTracker,
+    GrowingEdge,
+    GrowingFormation,
+    NoRegister,
+)
 from hetform.synthesis.system import StepSystem
 
 #: Smallest ``|sin|`` between the two constraint directions of a joining agent.
@@ -187,21 +193,6 @@ def _place(
     return a, b, p
 
 
-class _Edge:
-    __slots__ = ("tail", "head", "kind")
-
-    def __init__(self, tail: int, head: int, kind: str) -> None:
-        self.tail, self.head, self.kind = tail, head, kind
-
-
-class _Growing:
-    """The part of a formation :class:`hetform.synthesis.components.ComponentTracker` needs, growing."""
-
-    def __init__(self, n: int) -> None:
-        self.n = n
-        self.edges: list[_Edge] = []
-
-
 class _StepChecker:
     """Incremental stability check of a formation grown one agent at a time.
 
@@ -215,7 +206,7 @@ class _StepChecker:
     def __init__(self, n: int, sensing: Sequence[str], gain: float) -> None:
         self.sensing = sensing
         self.gain = gain
-        self.form = _Growing(n)
+        self.form = GrowingFormation(n)
         self.struct = ComponentTracker(self.form)  # type: ignore[arg-type]
         self.unit: list[np.ndarray] = []
         self.fixed: dict[int, float] = {}
@@ -224,7 +215,7 @@ class _StepChecker:
 
     def _push(self, pos: np.ndarray, a: int, b: int, st) -> int:  # type: ignore[no-untyped-def]
         kind = self.sensing[a]
-        self.form.edges.append(_Edge(a, b, kind))
+        self.form.edges.append(GrowingEdge(a, b, kind))
         z = pos[b] - pos[a]
         g = z / math.hypot(*z)
         gg = np.outer(g, g)
@@ -273,16 +264,11 @@ class _StepChecker:
         ):
             _, _, _, st, fixed, cache = acc
             for a, b in new_edges:  # the same edges again, for good
-                self._push(pos, a, b, _NoRegister())
+                self._push(pos, a, b, NoRegister())
         else:
             st = self.struct
             _, _, fixed, cache = self._evaluate(pos, new_edges, new, st, trial=False)
         self.struct, self.fixed, self.cache = st, fixed, cache
-
-
-class _NoRegister:
-    def register(self, k: int) -> None:
-        pass
 
 
 def _direction(u: np.ndarray, kind: str) -> np.ndarray:

@@ -329,3 +329,28 @@ class ComponentTracker:
             self.sinks.discard(keep)
         else:
             self.sinks.add(keep)
+
+
+class GrowingEdge:
+    """An edge of a :class:`GrowingFormation`: ``tail``, ``head``, ``kind`` (what the tracker reads)."""
+
+    __slots__ = ("tail", "head", "kind")
+
+    def __init__(self, tail: int, head: int, kind: str) -> None:
+        self.tail, self.head, self.kind = tail, head, kind
+
+
+class GrowingFormation:
+    """The part of a formation :class:`ComponentTracker` and :class:`~hetform.synthesis.system.StepSystem`
+    read, growing one edge at a time (``hetform.analyses.generate``, ``hetform.analyses.design``)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.edges: list[GrowingEdge] = []
+
+
+class NoRegister:
+    """Stands in for a :class:`ComponentTracker` when a trial edge must not be registered."""
+
+    def register(self, k: int) -> None:
+        pass
