@@ -19,8 +19,8 @@ from rich.table import Table
 from hetform import __version__
 from hetform.analyses.advise import AdviceResult, Alternative, StepHealth, StepProblem
 from hetform.core.model import Formation
-from hetform.render.design import finite_number, md_row
-from hetform.render.json import document
+from hetform.render.design import md_row
+from hetform.render.json import document, finite_number
 from hetform.synthesis import format_intervals
 
 

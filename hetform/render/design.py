@@ -13,25 +13,17 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 
-import numpy as np
 from rich.console import Console
 from rich.table import Table
 
 from hetform import __version__
 from hetform.analyses.design import STATUS_DESIGNED, DesignResult, DesignStep
 from hetform.render.cells import short_number, yes_no
-from hetform.render.json import document
+from hetform.render.json import document, finite_number
 from hetform.render.text import print_findings
 from hetform.synthesis import format_intervals
 
-
 # ------------------------------------------------------------------ shared helpers
-def finite_number(x: float | None) -> float | None:
-    """A float for JSON: None and non-finite values become None (as in render/json.py)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if np.isfinite(x) else None
 
 
 def md_row(cells: Iterable[object]) -> str:

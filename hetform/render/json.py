@@ -35,12 +35,15 @@ from hetform.nonlinear.simulate import RunResult, SimulationResult, SweepResult
 from hetform.synthesis.results import Interval, PaperCondition
 
 
-def _num(x: float | None) -> float | None:
+def finite_number(x: float | None) -> float | None:
     """A float for JSON: None and non-finite values become None."""
     if x is None:
         return None
     x = float(x)
     return x if np.isfinite(x) else None
+
+
+_num = finite_number  # the short name used throughout this module
 
 
 def _iv(iv: Interval | None) -> dict[str, object] | None:
