@@ -21,13 +21,14 @@ import errno
 import glob
 import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 from hetform.analyses.check import STATUS_ERROR, FileReport, check_text
 from hetform.analyses.config import Config, apply_config
+from hetform.analyses.verbosity import full_lists_on, set_full_lists
 from hetform.core.errors import UsageError
+from hetform.core.executors import Executor
 from hetform.core.model import Finding
 from hetform.io import strict_yaml as _yaml
 
@@ -135,7 +136,11 @@ def _has_spec_key(node: _yaml.Map) -> bool:
 
 
 def _check_bytes(
-    data: bytes | None, name: str, config: Config, skip: bool = False
+    data: bytes | None,
+    name: str,
+    config: Config,
+    skip: bool = False,
+    executor: Executor | None = None,
 ) -> FileReport | None:
     """:func:`hetform.analyses.check.check_path` on bytes already read (None: too large), then
     :func:`apply_config`; None when ``skip`` and the text is no spec (:func:`is_spec_candidate`)."""
@@ -148,12 +153,21 @@ def _check_bytes(
         )
     if skip and not is_spec_candidate(text):
         return None
-    return apply_config(check_text(text, name), text, config)
+    return apply_config(check_text(text, name, executor=executor), text, config)
 
 
-def _check_file(src: str, config: Config, skip: bool = False) -> FileReport | None:
+def _check_task(shared: tuple[Config, bool, bool], src: str) -> FileReport | None:
+    """Task: :func:`_check_file` of one of many files (``--verbose`` as in the caller)."""
+    config, skip, full = shared
+    set_full_lists(full)
+    return _check_file(src, config, skip)
+
+
+def _check_file(
+    src: str, config: Config, skip: bool = False, executor: Executor | None = None
+) -> FileReport | None:
     """One file's report; an OSError reading it is a ``spec-unreadable`` finding (run in workers);
-    None when ``skip`` and it is no spec."""
+    None when ``skip`` and it is no spec; its merge steps certified on ``executor``."""
     try:
         with open(src, "rb") as fh:
             data = _yaml.read_limited(fh)
@@ -164,18 +178,18 @@ def _check_file(src: str, config: Config, skip: bool = False) -> FileReport | No
         return FileReport(path=src, status=STATUS_ERROR, findings=(finding,))
     if data is None:
         return FileReport(path=src, status=STATUS_ERROR, findings=(_yaml.too_large(),))
-    return _check_bytes(data, src, config, skip)
+    return _check_bytes(data, src, config, skip, executor)
 
 
 def _check_files(
-    files: list[str], config: Config, jobs: int, skip: bool = False
+    files: list[str], config: Config, executor: Executor, skip: bool = False
 ) -> list[FileReport | None]:
-    """:func:`_check_file` of every file, in input order; ``jobs`` > 1: in that many processes."""
-    jobs = min(jobs, len(files))
-    if jobs <= 1:
-        return [_check_file(f, config, skip) for f in files]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(_check_file, files, [config] * len(files), [skip] * len(files)))
+    """:func:`_check_file` of every file, in input order: one file with its merge steps on
+    ``executor``, several files each a task of ``executor``."""
+    if len(files) == 1:
+        return [_check_file(files[0], config, skip, executor)]
+    # the workers write the findings' messages: they list what this process would (--verbose)
+    return list(executor.map(_check_task, files, shared=(config, skip, full_lists_on())))
 
 
 def gather_sources(paths: list[Path]) -> list[Path | None]:
@@ -209,12 +223,12 @@ def gather_sources(paths: list[Path]) -> list[Path | None]:
 def check_sources(
     sources: list[Path | None],
     config: Config,
-    jobs: int,
+    executor: Executor,
     stdin_name: str,
     read_stdin: Callable[[], bytes | None],
 ) -> list[FileReport]:
-    """Reports of every source, in order (files in ``jobs`` processes)."""
-    done = _check_all(sources, config, jobs, stdin_name, read_stdin, False)
+    """Reports of every source, in order (files, or one file's merge steps, on ``executor``)."""
+    done = _check_all(sources, config, executor, stdin_name, read_stdin, False)
     return [rep for _, rep in done if rep is not None]
 
 
@@ -242,7 +256,7 @@ class CheckedSources:
 def check_or_skip(
     sources: list[Path | None],
     config: Config,
-    jobs: int,
+    executor: Executor,
     stdin_name: str,
     read_stdin: Callable[[], bytes | None],
     *,
@@ -252,7 +266,7 @@ def check_or_skip(
     (:func:`is_spec_candidate`: no top-level ``hetform:`` key) is skipped instead of failing.
     Unreadable, undecodable or too large files and text that is not valid YAML are still
     reported (they could be specs).  ``skip=False``: every source is checked."""
-    done = _check_all(sources, config, jobs, stdin_name, read_stdin, skip)
+    done = _check_all(sources, config, executor, stdin_name, read_stdin, skip)
     return CheckedSources(
         reports=tuple(rep for _, rep in done if rep is not None),
         skipped=tuple(name for name, rep in done if rep is None),
@@ -262,18 +276,19 @@ def check_or_skip(
 def _check_all(
     sources: list[Path | None],
     config: Config,
-    jobs: int,
+    executor: Executor,
     stdin_name: str,
     read_stdin: Callable[[], bytes | None],
     skip: bool,
 ) -> list[tuple[str, FileReport | None]]:
     """``(name, report or None when skipped)`` of every source, in order."""
     files = [str(src) for src in sources if src is not None]
-    checked = iter(_check_files(files, config, jobs, skip))
+    checked = iter(_check_files(files, config, executor, skip))
     out: list[tuple[str, FileReport | None]] = []
     for src in sources:
         if src is None:
-            out.append((stdin_name, _check_bytes(read_stdin(), stdin_name, config, skip)))
+            step_ex = executor if len(sources) == 1 else None
+            out.append((stdin_name, _check_bytes(read_stdin(), stdin_name, config, skip, step_ex)))
         else:
             out.append((str(src), next(checked)))
     return out

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hetform.analyses.verbosity import list_limit
+from hetform.core.executors import Executor
 from hetform.core.model import DISTANCE, Finding, Formation
 from hetform.core.rules import sort_findings
 from hetform.core.threads import one_blas_thread
@@ -145,6 +147,7 @@ def check_formation(
     rank_tol: float = RANK_TOL,
     path: str | None = None,
     stability: bool = True,
+    executor: Executor | None = None,
 ) -> FileReport:
     """Run every structural verdict on a loaded formation.
 
@@ -205,7 +208,7 @@ def check_formation(
     mer = merge_order(formation)
     findings.extend(mer.findings)
     stab, per_real, steps = (
-        _stability(formation, gen, shape, mer, findings) if stability else (None, (), ())
+        _stability(formation, gen, shape, mer, findings, executor) if stability else (None, (), ())
     )
     stz = _stabilizability(formation, gen, inf, per, shape, mer, findings) if stability else None
     status = STATUS_FAILED if any(f.severity == "error" for f in findings) else STATUS_CERTIFIED
@@ -386,6 +389,7 @@ def _stability(
     shape: ShapeResult,
     mer: MergeResult,
     findings: list[Finding],
+    executor: Executor | None = None,
 ) -> tuple[Stability | None, tuple[Stability, ...], tuple[StepStability, ...]]:
     """When every edge has a gain: certify each merge step, the final formation, and
     every enumerated realization (the formation may converge to a shape not drawn)."""
@@ -459,7 +463,7 @@ def _stability(
         )
     steps: tuple[StepStability, ...] = ()
     if mer.valid and mer.steps:
-        steps = certify_steps(formation, shape.positions, mer, gains)
+        steps = certify_steps(formation, shape.positions, mer, gains, executor=executor)
         for s in steps:
             if not s.certified:
                 names = ", ".join(formation.agents[a].id for a in s.agents)
@@ -481,17 +485,23 @@ def check_path(path: str | os.PathLike[str], *, rank_tol: float = RANK_TOL) -> F
     return _after_load(str(path), loaded, rank_tol)
 
 
-def check_text(text: str, path: str = "<string>", *, rank_tol: float = RANK_TOL) -> FileReport:
-    """Load spec text and check it."""
-    return _after_load(path, load_spec_text(text, path), rank_tol)
+def check_text(
+    text: str,
+    path: str = "<string>",
+    *,
+    rank_tol: float = RANK_TOL,
+    executor: Executor | None = None,
+) -> FileReport:
+    """Load spec text and check it (the merge steps' certification on ``executor``)."""
+    return _after_load(path, load_spec_text(text, path), rank_tol, executor)
 
 
-def _after_load(path: str, loaded, rank_tol: float) -> FileReport:  # type: ignore[no-untyped-def]
+def _after_load(path: str, loaded, rank_tol: float, executor: Executor | None = None) -> FileReport:  # type: ignore[no-untyped-def]
     if loaded.formation is None or not loaded.ok:
         return FileReport(
             path=path, status=STATUS_ERROR, findings=sort_findings(list(loaded.findings))
         )
-    rep = check_formation(loaded.formation, rank_tol=rank_tol, path=path)
+    rep = check_formation(loaded.formation, rank_tol=rank_tol, path=path, executor=executor)
     if loaded.findings:
         all_f = sort_findings(list(loaded.findings) + list(rep.findings))
         status = STATUS_FAILED if any(f.severity == "error" for f in all_f) else rep.status
@@ -506,7 +516,9 @@ LIST_LIMIT = 12
 
 
 def _listed(items: list[str], limit: int = LIST_LIMIT) -> str:
-    """``a, b, c`` or ``a, b, ... and 120 more (all in --format json)``."""
+    """``a, b, c`` or ``a, b, ... and 120 more (all in --format json)``; every item inside
+    :func:`hetform.analyses.verbosity.full_lists` (``--verbose``)."""
+    limit = list_limit(limit)
     if len(items) <= limit:
         return ", ".join(items)
     return ", ".join(items[:limit]) + f", ... and {len(items) - limit} more (all in --format json)"

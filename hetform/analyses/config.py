@@ -4,6 +4,7 @@ A configuration comes from ``[tool.hetform]`` in a ``pyproject.toml`` or from th
 top level of a ``.hetform.toml``::
 
     ignore = ["rigidity-redundant"]
+    executor = "processes:4"        # where robustness, simulate, check, generate run tasks
 
     [severity]                      # [tool.hetform.severity] in pyproject.toml
     rigidity-near-degenerate = "error"
@@ -33,6 +34,7 @@ from pathlib import Path
 
 from hetform.analyses.check import STATUS_CERTIFIED, STATUS_ERROR, STATUS_FAILED, FileReport
 from hetform.core.errors import UsageError
+from hetform.core.executors import FORMS, ExecutorSpec, parse_executor
 from hetform.core.model import Finding
 from hetform.core.rules import SPEC_RULES, sort_findings
 
@@ -52,7 +54,7 @@ __all__ = [
 #: File names searched in each folder, in order of preference.
 CONFIG_NAMES = (".hetform.toml", "pyproject.toml")
 SEVERITIES = ("error", "warning", "info")
-_KEYS = ("ignore", "severity")
+_KEYS = ("ignore", "severity", "executor")
 
 
 class ConfigError(UsageError):
@@ -72,6 +74,7 @@ class Config:
     severity: Mapping[str, str] = field(default_factory=dict)
     path: str | None = None
     known: frozenset[str] | None = None
+    executor: ExecutorSpec | None = None
 
     @property
     def empty(self) -> bool:
@@ -158,7 +161,16 @@ def parse_config(
             raise unknown_rule(key, rid)
         if level not in SEVERITIES:
             raise bad(key, f"unknown severity {level!r}; use one of {', '.join(SEVERITIES)}")
-    return Config(ignore=frozenset(ignore), severity=dict(sev), path=source)
+    executor = None
+    if "executor" in table:
+        value = table["executor"]
+        if not isinstance(value, str):
+            raise bad("executor", f'must be a string: {FORMS}, e.g. executor = "processes:4"')
+        try:
+            executor = parse_executor(value, source=f"{source}: key `{prefix}executor`")
+        except UsageError as exc:
+            raise ConfigError(str(exc)) from None
+    return Config(ignore=frozenset(ignore), severity=dict(sev), path=source, executor=executor)
 
 
 def load_config(path: str | os.PathLike[str], known_rules: Iterable[str]) -> Config:

@@ -274,3 +274,15 @@ class _StepChecker:
 def _direction(u: np.ndarray, kind: str) -> np.ndarray:
     g = u / math.hypot(*u)
     return g if kind == DISTANCE else np.array([-g[1], g[0]])
+
+
+def generated_spec(shared: tuple[dict[str, object], str], seed: int) -> tuple[str, int, int, int]:
+    """Task of ``hetform generate --count``: the spec text of :func:`grow` with ``seed``
+    (``shared``: grow's other keyword arguments and the comment, ``{seed}`` filled in), its
+    numbers of agents, edges and merge steps."""
+    from hetform.io.writespec import formation_yaml
+
+    options, comment = shared
+    f = grow(seed=seed, **options)  # type: ignore[arg-type]
+    text = formation_yaml(f, comment=comment.format(seed=seed))
+    return text, f.n, f.m, len(f.merge or ())

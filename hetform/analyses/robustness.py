@@ -36,13 +36,27 @@ are evaluated for ``n <= EXHAUSTIVE_LIMIT``, else a documented subset.
 
 from __future__ import annotations
 
+import typing
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from hetform.analyses.check import rank_at_shape, target_shape
-from hetform.core.errors import HetformError
+from hetform.analyses.robustness_results import (
+    RECORDS_LIMIT,
+    UNSAFE_REASONS,
+    Assignment,
+    AssignmentSearch,
+    MergeSwitch,
+    PairVerdict,
+    RobustnessResult,
+    StepMode,
+    Tally,
+)
+from hetform.core.errors import HetformError, UsageError
+from hetform.core.executors import Executor
+from hetform.core.executors import chunks as _chunks
 from hetform.core.model import (
     BEARING,
     BEARING_ONLY,
@@ -85,11 +99,6 @@ PAIR_ONLY_ONE = "only-one"  # one alone is safe; the other not, not even togethe
 PAIR_TOGETHER = "must-switch-together"  # neither alone is safe, both together is
 PAIR_UNSAFE = "unsafe"  # neither alone nor together
 
-SAFE_DEFINITION = (
-    "safe = generically rigid and rigid at the shape and persistent and certified stable "
-    "(Lyapunov certificate re-checked) at the target shape with the same gains"
-)
-
 
 class RobustnessError(HetformError, ValueError):
     """The spec cannot be analysed (no target shape)."""
@@ -98,172 +107,6 @@ class RobustnessError(HetformError, ValueError):
 def other_mode(mode: str) -> Sensing:
     """``bearing`` for ``distance`` and vice versa."""
     return BEARING if mode == DISTANCE else DISTANCE
-
-
-@dataclass(frozen=True)
-class Assignment:
-    """Verdicts of the formation with the agents ``switched`` in the other mode.
-
-    Attributes
-    ----------
-    switched : tuple of int
-        Agents in the other mode than the spec's (empty: the spec itself).
-    modes : tuple of str
-        Sensing of every agent under this assignment.
-    formation_class : str
-        Class of the switched formation; ``class_changed`` when it differs from
-        the spec's (different trivial motions: rotation for distance-only,
-        scaling for bearing-only).
-    generic_rank, required_rank, redundant : int
-        Pebble-game rank, rank needed, number of redundant edges.
-    generically_rigid : bool
-    rank : int or None
-        Rank of the rigidity matrix at the shape (None when skipped).
-    rigid : bool
-        Generically rigid and rigid at the shape.
-    persistent : bool or None
-        :func:`hetform.geometry.structure.persistence` (None: undecided).
-    realizations : int or None
-        Realizations of the switched constraints (None when skipped); at least
-        this many when ``realizations_capped`` (:data:`SWITCH_MAX_REALIZATIONS`).
-    deviation : float or None
-        Distance of the analysed shape from the target after the best trivial
-        motion of the switched class, relative to the diameter.
-    target_source : str
-        ``"nearest realization"`` (the realization nearest the target, checked
-        to be the target) or ``"target"`` (the target itself, checked to satisfy
-        every switched constraint) or ``"skipped"``.
-    stable, certified : bool or None
-        :func:`hetform.dynamics.stability` (None when skipped: not rigid).
-    rate, spectral_abscissa : float or None
-    safe : bool
-        See :data:`SAFE_DEFINITION`.
-    reasons : tuple of str
-        Why ``safe`` is False, and any note (class change).
-    positions : ndarray or None
-        The analysed shape (not in JSON).
-    """
-
-    switched: tuple[int, ...]
-    modes: tuple[str, ...]
-    formation_class: str
-    class_changed: bool
-    generic_rank: int
-    required_rank: int
-    redundant: int
-    generically_rigid: bool
-    rank: int | None
-    rigid: bool
-    persistent: bool | None
-    realizations: int | None
-    deviation: float | None
-    target_source: str
-    stable: bool | None
-    certified: bool | None
-    rate: float | None
-    spectral_abscissa: float | None
-    safe: bool
-    reasons: tuple[str, ...] = ()
-    realizations_capped: bool = False
-    positions: np.ndarray | None = field(default=None, compare=False, repr=False)
-
-
-@dataclass(frozen=True)
-class PairVerdict:
-    """Two neighbours (joined by at least one edge) switched together.
-
-    ``category`` is one of the ``PAIR_*`` constants, from ``alone`` (whether
-    each alone is safe, in the order ``(i, j)``) and ``together.safe``.
-    """
-
-    i: int
-    j: int
-    edges: tuple[int, ...]
-    alone: tuple[bool, bool]
-    together: Assignment
-    category: str
-
-
-@dataclass(frozen=True)
-class AssignmentSearch:
-    """Which sensing assignments were evaluated and which are safe.
-
-    ``total`` = ``2^n``; ``evaluated`` counts distinct assignments actually
-    evaluated; ``exhaustive`` iff ``evaluated == total``.  ``strategy`` says
-    what was evaluated.  ``records`` holds every evaluated assignment (the
-    identity first), ``stable`` how many of them are safe.
-    """
-
-    total: int
-    evaluated: int
-    exhaustive: bool
-    strategy: str
-    seed: int | None
-    samples: int | None
-    stable: int
-    records: tuple[Assignment, ...]
-    skipped_stability: int = 0
-
-
-@dataclass(frozen=True)
-class StepMode:
-    """One merge step with its joining agent in one sensing mode."""
-
-    mode: str
-    spec_mode: bool
-    rigid: bool
-    certified: bool
-    spectral_abscissa: float | None
-
-
-@dataclass(frozen=True)
-class MergeSwitch:
-    """Merge step ``index``: may its joining agent ``agent`` use either mode?
-
-    The formation so far keeps the spec's modes and gains; the shape is the
-    target (for the switched mode, the single switch's checked realization).
-    ``both`` is True when the step is certified in both modes.
-    """
-
-    index: int
-    agent: int
-    case: str
-    distance: StepMode
-    bearing: StepMode
-
-    @property
-    def both(self) -> bool:
-        return self.distance.certified and self.bearing.certified
-
-
-@dataclass(frozen=True)
-class RobustnessResult:
-    """Everything ``hetform robustness`` reports on one spec."""
-
-    formation: Formation
-    target: np.ndarray
-    gains: tuple[float, ...]
-    gains_source: str
-    identity: Assignment
-    single: tuple[Assignment, ...]
-    pairs: tuple[PairVerdict, ...]
-    assignments: AssignmentSearch
-    merge: tuple[MergeSwitch, ...]
-    notes: tuple[str, ...] = ()
-    tolerances: dict[str, float] = field(default_factory=dict)
-
-    def partners(self, agent: int) -> tuple[int, ...]:
-        """Neighbours with which ``agent`` may switch safely (the pair switched together)."""
-        return tuple(
-            p.j if p.i == agent else p.i
-            for p in self.pairs
-            if agent in (p.i, p.j) and p.together.safe
-        )
-
-    @property
-    def all_single_safe(self) -> bool:
-        """Every agent may switch alone safely."""
-        return all(s.safe for s in self.single)
 
 
 # ----------------------------------------------------------------- switching
@@ -522,6 +365,97 @@ def pair_category(alone_i: bool, alone_j: bool, together: bool) -> str:
     return PAIR_TOGETHER if together else PAIR_UNSAFE
 
 
+#: Largest ``--exhaustive-limit``: 2^24 = 16,777,216 assignments (with an executor).
+MAX_EXHAUSTIVE = 24
+#: Largest ``n`` evaluated exhaustively in this process alone (2^16 assignments, about
+#: 5 min at 5 ms each); beyond it an executor (``--executor``) must be given.
+SERIAL_EXHAUSTIVE_LIMIT = 16
+#: Assignments per task when all ``2^n`` are evaluated by an executor (about 1 s of work
+#: at 4-5 ms each, so the scheduler's overhead per task, ~1-10 ms, stays below 1 %).
+CHUNK = 256
+#: Assignments per task of an explicit list (the spec, singles, pairs, samples).
+LIST_CHUNK = 32
+
+
+def _light(a: Assignment) -> Assignment:
+    """``a`` without its positions (not reported; smaller to send back from a worker)."""
+    return replace(a, positions=None)
+
+
+def _evaluate_list(
+    shared: tuple[Baseline, bool], items: Sequence[tuple[int, ...]]
+) -> list[Assignment]:
+    """Task: the full records of an explicit list of assignments (positions kept)."""
+    base, _ = shared
+    return [evaluate(base, a) for a in items]
+
+
+def _evaluate_tally(
+    shared: tuple[Baseline, bool, frozenset[int]], item: tuple[str, object]
+) -> Tally:
+    """Task: the tally of masks ``range(start, stop)`` (skipping ``skip``) or of a list."""
+    base, keep, skip = shared
+    n = base.formation.n
+    kind, what = item
+    if kind == "masks":
+        start, stop = typing.cast(tuple[int, int], what)
+        plan: list[tuple[int, ...]] = [
+            tuple(i for i in range(n) if mask >> i & 1)
+            for mask in range(start, stop)
+            if mask not in skip
+        ]
+    else:
+        plan = list(what)  # type: ignore[call-overload]
+    return Tally.of([_light(evaluate(base, a)) for a in plan], n, keep)
+
+
+def _mask(a: tuple[int, ...]) -> int:
+    return sum(1 << i for i in a)
+
+
+def _plan(
+    n: int,
+    pairs: list[tuple[int, int, tuple[int, ...]]],
+    exhaustive: bool,
+    exhaustive_limit: int,
+    samples: int,
+    seed: int,
+    chunk: int = CHUNK,
+) -> tuple[list[tuple[int, ...]], list[tuple[str, object]], int, str]:
+    """What :func:`robustness` evaluates: the head (the spec, singles, neighbouring pairs),
+    the bulk tasks (mask ranges, or lists of seeded samples), how many in all, the strategy."""
+    head: list[tuple[int, ...]] = [()]
+    head += [(i,) for i in range(n)]
+    head += [(i, j) for i, j, _ in pairs]
+    head = list(dict.fromkeys(head))
+    if exhaustive:
+        total_plan = 1 << n
+        bulk: list[tuple[str, object]] = [("masks", ab) for ab in _chunks(total_plan, chunk)]
+        strategy = f"exhaustive: all 2^{n} = {1 << n} assignments (n <= {exhaustive_limit})"
+    else:
+        rng = np.random.default_rng(seed)
+        drawn: list[tuple[int, ...]] = []
+        seen = set(head)
+        tries = 0
+        while len(drawn) < samples and tries < 20 * max(samples, 1):
+            tries += 1
+            bits = rng.integers(0, 2, size=n)
+            a = tuple(int(i) for i in np.flatnonzero(bits))
+            if a not in seen:
+                seen.add(a)
+                drawn.append(a)
+        total_plan = len(head) + len(drawn)
+        bulk = [
+            ("list", tuple(drawn[k : k + LIST_CHUNK])) for k in range(0, len(drawn), LIST_CHUNK)
+        ]
+        strategy = (
+            f"n = {n} > {exhaustive_limit}: the spec, the {n} single switches, the "
+            f"{len(pairs)} neighbouring-pair switches and {len(drawn)} distinct random "
+            f"assignments (seed {seed}, each agent switched with probability 1/2)"
+        )
+    return head, bulk, total_plan, strategy
+
+
 @one_blas_thread
 def robustness(
     formation: Formation,
@@ -530,6 +464,9 @@ def robustness(
     samples: int = DEFAULT_SAMPLES,
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
+    executor: Executor | None = None,
+    records: bool | None = None,
+    chunk: int = CHUNK,
 ) -> RobustnessResult:
     """Single switches, neighbouring pairs, all (or many) assignments and merge steps.
 
@@ -537,14 +474,26 @@ def robustness(
     ----------
     formation : Formation
     exhaustive_limit : int
-        Evaluate all ``2^n`` assignments when ``n <= exhaustive_limit``.
+        Evaluate all ``2^n`` assignments when ``n <= exhaustive_limit``
+        (at most :data:`MAX_EXHAUSTIVE`; beyond :data:`SERIAL_EXHAUSTIVE_LIMIT` agents only
+        with a parallel ``executor``).
     samples : int
         Beyond the limit: seeded random assignments evaluated besides the
         identity, the ``n`` single and the neighbouring-pair switches.
     seed : int
-        Seed of :func:`numpy.random.default_rng` for the sample.
+        Seed of :func:`numpy.random.default_rng` for the sample (drawn here, before any
+        task runs: the sample does not depend on the executor).
     progress : callable, optional
-        ``progress(done, total)`` after each evaluated assignment.
+        ``progress(done, total)`` after each finished task (``done`` assignments).
+    executor : Executor, optional
+        Where the assignments are evaluated (:mod:`hetform.core.executors`; default: here).
+        The result is the same for every executor.
+    records : bool, optional
+        Keep every evaluated assignment's record (default: when at most
+        :data:`RECORDS_LIMIT` are evaluated).
+    chunk : int
+        Assignments per task of the exhaustive evaluation (:data:`CHUNK`); the result does
+        not depend on it.
 
     Returns
     -------
@@ -554,42 +503,52 @@ def robustness(
     ------
     RobustnessError
         The spec has no target shape, or no gains.
+    UsageError
+        ``exhaustive_limit`` above :data:`MAX_EXHAUSTIVE`, or an exhaustive evaluation
+        beyond :data:`SERIAL_EXHAUSTIVE_LIMIT` agents without a parallel executor.
     """
-    base = baseline(formation)
+    ex = executor if executor is not None else Executor()
     n = formation.n
-    cache: dict[tuple[int, ...], Assignment] = {}
-
-    plan: list[tuple[int, ...]] = [()]
-    plan += [(i,) for i in range(n)]
-    pairs = neighbour_pairs(formation)
-    plan += [(i, j) for i, j, _ in pairs]
-    exhaustive = n <= exhaustive_limit
-    if exhaustive:
-        plan += [tuple(i for i in range(n) if mask >> i & 1) for mask in range(1 << n)]
-        strategy = f"exhaustive: all 2^{n} = {1 << n} assignments (n <= {exhaustive_limit})"
-    else:
-        rng = np.random.default_rng(seed)
-        drawn: list[tuple[int, ...]] = []
-        seen = set(plan)
-        tries = 0
-        while len(drawn) < samples and tries < 20 * max(samples, 1):
-            tries += 1
-            bits = rng.integers(0, 2, size=n)
-            a = tuple(int(i) for i in np.flatnonzero(bits))
-            if a not in seen:
-                seen.add(a)
-                drawn.append(a)
-        plan += drawn
-        strategy = (
-            f"n = {n} > {exhaustive_limit}: the spec, the {n} single switches, the "
-            f"{len(pairs)} neighbouring-pair switches and {len(drawn)} distinct random "
-            f"assignments (seed {seed}, each agent switched with probability 1/2)"
+    if exhaustive_limit > MAX_EXHAUSTIVE:
+        raise UsageError(
+            f"--exhaustive-limit {exhaustive_limit}: at most {MAX_EXHAUSTIVE} "
+            f"(2^{MAX_EXHAUSTIVE} assignments)"
         )
-    unique = list(dict.fromkeys(plan))
-    for done, a in enumerate(unique, 1):
-        cache[a] = evaluate(base, a)
+    exhaustive = n <= exhaustive_limit
+    if exhaustive and n > SERIAL_EXHAUSTIVE_LIMIT and ex.spec.serial:
+        raise UsageError(
+            f"all 2^{n} = {1 << n:,} assignments at about 5 ms each take about "
+            f"{(1 << n) * 0.005 / 3600:.1f} h in one process; give an executor (--executor "
+            "processes, dask-local or dask://HOST:PORT) or --exhaustive-limit "
+            f"{SERIAL_EXHAUSTIVE_LIMIT} or less (then the assignments are sampled)"
+        )
+    base = baseline(formation)
+
+    pairs = neighbour_pairs(formation)
+    head, bulk, total_plan, strategy = _plan(
+        n, pairs, exhaustive, exhaustive_limit, samples, seed, chunk
+    )
+    keep = records if records is not None else total_plan <= RECORDS_LIMIT
+    done = 0
+    head_records: list[Assignment] = []
+    part: list[Assignment]
+    for part in ex.map(
+        _evaluate_list,
+        [head[k : k + LIST_CHUNK] for k in range(0, len(head), LIST_CHUNK)],
+        shared=(base, keep),
+    ):
+        head_records += part
+        done += len(part)
         if progress is not None:
-            progress(done, len(unique))
+            progress(done, total_plan)
+    cache = dict(zip(head, head_records))
+    tally = Tally.of([_light(a) for a in head_records], n, keep)
+    skip = frozenset(_mask(a) for a in head)
+    for piece in ex.map(_evaluate_tally, bulk, shared=(base, keep, skip)):
+        tally = tally.merged(piece)
+        done = tally.evaluated
+        if progress is not None:
+            progress(done, total_plan)
 
     single = tuple(cache[(i,)] for i in range(n))
     pv = tuple(
@@ -603,17 +562,20 @@ def robustness(
         )
         for i, j, ks in pairs
     )
-    records = tuple(cache[a] for a in unique)
     search = AssignmentSearch(
         total=1 << n,
-        evaluated=len(records),
-        exhaustive=len(records) == 1 << n,
+        evaluated=tally.evaluated,
+        exhaustive=tally.evaluated == 1 << n,
         strategy=strategy,
         seed=None if exhaustive else seed,
         samples=None if exhaustive else samples,
-        stable=sum(1 for r in records if r.safe),
-        records=records,
-        skipped_stability=sum(1 for r in records if r.certified is None),
+        stable=tally.safe,
+        records=tally.records if tally.records is not None else tally.safe_records,
+        skipped_stability=tally.skipped_stability,
+        records_kept=tally.records is not None,
+        unsafe=dict(zip(UNSAFE_REASONS, tally.unsafe)),
+        safe_by_size=tally.safe_by_size,
+        best=tally.best,
     )
     merge = merge_switches(base, single)
     notes = list(base.notes)

@@ -6,7 +6,6 @@ error (bad option, missing file, nothing matched), 3 internal error.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 from dataclasses import replace
@@ -17,13 +16,12 @@ import typer
 from rich.console import Console
 
 from hetform import __version__
-from hetform.analyses.batch import check_sources, gather_sources
+from hetform.analyses.batch import check_or_skip, gather_sources
 from hetform.analyses.check import (
     STATUS_CERTIFIED,
     gains_loaded,
 )
-from hetform.analyses.config import ConfigError, find_config, load_config
-from hetform.analyses.generate import grow
+from hetform.analyses.config import find_config, load_config
 from hetform.cli.common import (
     EQUILIBRIA_FAIL,
     EXIT_FINDINGS,
@@ -48,9 +46,11 @@ from hetform.cli.common import (
     write_output,
     wrote,
 )
+from hetform.cli.executor import executor_option, resolve_executor, running
 from hetform.core.errors import HetformError, UsageError
+from hetform.core.executors import SERIAL, ExecutorSpec, parse_executor
 from hetform.io.spec import load_spec_data
-from hetform.io.writespec import formation_yaml, write_spec, write_text_atomic
+from hetform.io.writespec import write_spec, write_text_atomic
 from hetform.render.ci import (
     ALL_RULES,
     failing,
@@ -65,7 +65,6 @@ from hetform.render.json import (
     equilibria_json,
     render_gains_json,
     render_json,
-    robustness_json,
     simulate_json,
     sweep_json,
 )
@@ -148,7 +147,11 @@ def check(
         show_default=False,
     ),
     jobs: int = typer.Option(
-        1, "--jobs", "-j", min=0, help="Check files in N processes (0: one per CPU)."
+        1,
+        "--jobs",
+        "-j",
+        min=0,
+        help="Check files in N processes (0: one per CPU); the same as --executor processes:N.",
     ),
     skip_non_specs: bool = typer.Option(
         False,
@@ -161,8 +164,13 @@ def check(
         "--report",
         help="Also write the check of one spec as a self-contained HTML file (FILE.html).",
     ),
+    executor: str | None = executor_option(),
 ) -> None:
-    """Validate specs; verdicts on rigidity, persistence, leaders, realizations and merge order."""
+    """Validate specs; verdicts on rigidity, persistence, leaders, realizations and merge order.
+
+    With --executor (or --jobs) several files are checked in parallel, or, for one file, the
+    certification of its merge steps at the spec's gains.
+    """
     if report is not None and report.suffix.lower() not in (".html", ".htm"):
         err(f"--report {report}: write an .html file (the report is one HTML page)")
         raise typer.Exit(EXIT_USAGE)
@@ -175,7 +183,18 @@ def check(
             else find_config(Path.cwd(), ALL_RULES)
         )
         config = replace(config, known=frozenset(ALL_RULES))  # inline ignore ids are checked
-    except ConfigError as exc:
+        if jobs != 1 and executor is not None:
+            raise UsageError(
+                "give --jobs or --executor, not both (--jobs N = --executor processes:N)"
+            )
+        ex_spec = (
+            parse_executor(executor)
+            if executor is not None
+            else ExecutorSpec("processes", jobs or None)
+            if jobs != 1
+            else config.executor or SERIAL
+        )
+    except UsageError as exc:  # ConfigError included
         err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
     try:
@@ -184,19 +203,13 @@ def check(
             raise UsageError("no spec files matched (looked for *.yaml and *.yml)")
         if report is not None and len(sources) != 1:
             raise UsageError(f"--report takes one spec, and {len(sources)} matched")
-        if skip_non_specs:
-            from hetform.analyses.batch import check_or_skip
-
+        with running(ex_spec if sources else SERIAL) as ex:
             done = check_or_skip(
-                sources, config, jobs or os.cpu_count() or 1, stdin_filename, read_stdin
+                sources, config, ex, stdin_filename, read_stdin, skip=skip_non_specs
             )
-            reports = list(done.reports)
-            for note in done.notes:
-                Console(stderr=True, soft_wrap=True).print(note, highlight=False, markup=False)
-        else:
-            reports = check_sources(
-                sources, config, jobs or os.cpu_count() or 1, stdin_filename, read_stdin
-            )
+        reports = list(done.reports)
+        for note in done.notes:
+            Console(stderr=True, soft_wrap=True).print(note, highlight=False, markup=False)
     except UsageError as exc:
         err(str(exc))
         raise typer.Exit(EXIT_USAGE) from None
@@ -363,54 +376,6 @@ def _root_locus_pictures(g, folder: Path) -> list[tuple[int, Path]]:  # type: ig
 
 
 @app.command()
-def generate(
-    agents: int = typer.Option(..., "--agents", "-n", min=2, help="Number of agents."),
-    seed: int = typer.Option(0, "--seed", help="Random seed (same seed, same file)."),
-    interconnection_share: float = typer.Option(
-        0.3,
-        "--interconnection-share",
-        min=0.0,
-        max=1.0,
-        help="Probability that an agent joins by interconnection (C2) rather than unilaterally.",
-    ),
-    bearing_share: float = typer.Option(
-        0.5, "--bearing-share", min=0.0, max=1.0, help="Probability that an agent senses bearing."
-    ),
-    gain: float = typer.Option(1.0, "--gain", help="Gain on every edge (positive)."),
-    certify: bool = typer.Option(
-        True,
-        "--certify/--no-certify",
-        help="Redraw interconnection steps until each merged formation certifies at the gains "
-        "(each try costs dense O(b^3) work on the sink component of b coordinates); "
-        "--no-certify writes the first placement, which `hetform check` may then reject.",
-    ),
-    out: Path = typer.Option(..., "--output", "-o", help="The spec file to write."),
-) -> None:
-    """Write a random minimally persistent formation grown by the paper's merge cases."""
-    if not (gain > 0 and math.isfinite(gain)):
-        err(f"--gain {gain:g}: a gain must be a positive number (e.g. --gain 1)")
-        raise typer.Exit(EXIT_USAGE)
-    prog, cb = progress("generate")
-    with prog:
-        f = grow(
-            agents,
-            seed=seed,
-            interconnection_share=interconnection_share,
-            bearing_share=bearing_share,
-            gains=gain,
-            certify=certify,
-            progress=cb,
-        )
-    note = (
-        f"generated by hetform {__version__}: hetform generate --agents {agents} --seed {seed} "
-        f"--interconnection-share {interconnection_share:g} --bearing-share "
-        f"{bearing_share:g} --gain {gain:g}" + ("" if certify else " --no-certify")
-    )
-    write_output(formation_yaml(f, comment=note), out)
-    typer.echo(f"{out}: {f.n} agents, {f.m} edges, {len(f.merge or ())} merge steps")
-
-
-@app.command()
 def draw(
     spec: Path = typer.Argument(..., help="The spec file."),
     out: Path = typer.Option(..., "--output", "-o", help="The picture: .png, .svg or .pdf."),
@@ -516,6 +481,7 @@ def simulate(
         f"{', '.join(SIMULATE_FAIL)}, or any = every outcome but desired); without it exit 0 "
         "whenever the runs were made. For CI gates.",
     ),
+    executor: str | None = executor_option(),
 ) -> None:
     """Integrate the nonlinear closed loop; classify each run; --sweep estimates the basin.
 
@@ -525,6 +491,7 @@ def simulate(
     if plot is not None:
         picture_path(plot)
     fails = fail_kinds(fail_on, SIMULATE_FAIL)
+    ex_spec = resolve_executor(executor)
     f, shape = dynamics_spec(spec)
     warn_structure(
         spec, f, "an outcome `desired` means every constraint is met within --tol, not that "
@@ -533,12 +500,15 @@ def simulate(
     base = _start_positions(f, spec, initial, start)
     sigma = perturb if perturb is not None else (0.05 if base is None else 0.0)
     n_runs = runs if runs is not None else (20 if base is None else 1)
-    options = dict(runs=n_runs, seed=seed, t_end=t_end, tol=tol)
+    options: dict[str, object] = dict(runs=n_runs, seed=seed, t_end=t_end, tol=tol)
     to = (spec, fmt, output, plot)
-    if sweep_list is not None:
-        outcomes = _sweep(f, shape, _sweep_sigmas(sweep_list), options, to)
-    else:
-        outcomes = _simulate_runs(f, shape, base, sigma, options, to)
+    sigmas = _sweep_sigmas(sweep_list) if sweep_list is not None else None
+    with running(ex_spec) as ex:
+        options["executor"] = ex
+        if sigmas is not None:
+            outcomes = _sweep(f, shape, sigmas, options, to)
+        else:
+            outcomes = _simulate_runs(f, shape, base, sigma, options, to)
     raise typer.Exit(EXIT_FINDINGS if outcomes & fails else EXIT_OK)
 
 
@@ -703,12 +673,6 @@ def equilibria(
 
 
 # ---- robustness (issue 7)
-class RobustFormat(str, Enum):
-    text = "text"
-    json = "json"
-    markdown = "markdown"
-
-
 def _robustness_section(formation) -> str:  # type: ignore[no-untyped-def]
     """The robustness section appended to ``gains --report --robustness``."""
     from hetform.analyses.robustness import RobustnessError
@@ -719,53 +683,6 @@ def _robustness_section(formation) -> str:  # type: ignore[no-untyped-def]
         return "\n" + robustness_markdown(analyse(formation), standalone=False)
     except RobustnessError as exc:
         return f"\n## Sensing-mode robustness\n\nNot evaluated: {exc}\n"
-
-
-@app.command()
-def robustness(
-    spec: Path = typer.Argument(..., help="The spec file."),
-    fmt: RobustFormat = typer.Option(RobustFormat.text, "--format", "-f", help="Output format."),
-    output: Path | None = typer.Option(
-        None, "--output", "-o", help="Write the report to this file (atomically), not stdout."
-    ),
-    exhaustive_limit: int = typer.Option(
-        12, "--exhaustive-limit", min=0, max=16, help="Evaluate all 2^n assignments up to this n."
-    ),
-    samples: int = typer.Option(
-        200, "--samples", min=0, help="Beyond the limit: random assignments besides singles/pairs."
-    ),
-    seed: int = typer.Option(0, "--seed", help="Seed of the random sample."),
-    require_safe: bool = typer.Option(
-        False, "--require-safe", help="Exit 1 unless the spec and every single switch are safe."
-    ),
-) -> None:
-    """May each agent switch between distance and bearing sensing? Singles, pairs, all, merge."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
-    from hetform.analyses.robustness import RobustnessError
-    from hetform.analyses.robustness import robustness as analyse
-    from hetform.render.text import render_robustness_text, robustness_markdown
-
-    f = valid_formation(spec)
-    con = Console(stderr=True)
-    prog = Progress(
-        TextColumn("assignments"), BarColumn(), MofNCompleteColumn(), console=con,
-        transient=True, disable=not con.is_terminal,
-    )  # fmt: skip
-    task = prog.add_task("assignments", total=None)
-    try:
-        with prog:
-            res = analyse(
-                f, exhaustive_limit=exhaustive_limit, samples=samples, seed=seed,
-                progress=lambda done, total: prog.update(task, completed=done, total=total),
-            )  # fmt: skip
-    except RobustnessError as exc:
-        err(str(exc))
-        raise typer.Exit(EXIT_FINDINGS) from None
-    text = {RobustFormat.json: robustness_json, RobustFormat.markdown: robustness_markdown}.get(fmt)
-    emit(text(res) if text else None, output, lambda con: render_robustness_text(res, con))
-    bad = require_safe and not (res.identity.safe and res.all_single_safe)
-    raise typer.Exit(EXIT_FINDINGS if bad else EXIT_OK)
 
 
 def main() -> None:

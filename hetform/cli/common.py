@@ -9,11 +9,13 @@ import sys
 import types
 import typing
 from enum import Enum
+from functools import wraps
 from pathlib import Path
 
 import typer
 from rich.console import Console
 
+from hetform.analyses.verbosity import full_lists
 from hetform.io.strict_yaml import read_limited
 from hetform.io.writespec import write_text_atomic
 
@@ -239,16 +241,27 @@ def _metavar(name: str, hint: object, is_argument: bool) -> str | None:
         return " ".join(_metavar(name, a, False) or "X" for a in args)
     if isinstance(hint, type) and issubclass(hint, Enum):
         return "[" + "|".join(str(m.value) for m in hint) + "]"
+    if is_argument:
+        return name.upper()  # click names an argument by its name: SPEC (PATHS... for a list)
     if hint is Path:
-        return name.upper() if is_argument else "FILE"
+        return "FILE"
     return {int: "N", float: "X", str: "TEXT"}.get(hint, "VALUE")  # type: ignore[call-overload]
 
 
 def readable_help(app: typer.Typer) -> None:
-    """Give every parameter of every command a click-style metavar (``FILE``, ``N``, ``X``,
-    ``LO HI``, ``[text|json]``; ``SPEC`` for an argument named ``spec``; none for a flag)
-    unless it has its own: the installed typer's defaults (``<path>``, ``<float,float>...``)
-    are not what a click user reads."""
+    """Make every command of ``app`` read as a click user expects; called once, when the app is
+    complete (:mod:`hetform.cli`):
+
+    * every parameter gets a click-style metavar (``FILE``, ``N``, ``X``, ``LO HI``,
+      ``[text|json]``; an argument its name: ``SPEC``, ``PATHS...``; none for a flag) unless it has
+      its own: the installed typer's defaults (``<path>``, ``<float,float>...``) are not what a
+      click user reads;
+    * every command is a :class:`ClickStyleCommand`: ``Usage: hetform gains [OPTIONS] SPEC``,
+      arguments listed without a type placeholder, and click's message for a value that is
+      none of an option's choices;
+    * the commands whose text reports cap long lists (:data:`LISTING_COMMANDS`) take
+      ``--verbose`` / ``-v`` (:func:`with_verbose`).
+    """
     for cmd in app.registered_commands:
         fn = cmd.callback
         if fn is None:
@@ -261,6 +274,141 @@ def readable_help(app: typer.Typer) -> None:
             if info.metavar is None:
                 is_arg = isinstance(info, typer.models.ArgumentInfo)
                 info.metavar = _metavar(pname, hints[pname], is_arg)
+        if cmd.cls in (None, typer.core.TyperCommand):  # (typer's default; not a class of its own)
+            cmd.cls = ClickStyleCommand
+        if (cmd.name or fn.__name__) in LISTING_COMMANDS:
+            cmd.callback = with_verbose(fn)
+
+
+# ------------------------------------------------------------------ click-style commands
+def argument_label(param: typer.core.TyperArgument, *, usage: bool = False) -> str:
+    """An argument as click writes it: ``SPEC``, ``PATHS...``; in the usage line an optional
+    one in brackets (``[SPEC]``, ``[PATHS]...``)."""
+    base = (param.metavar or (param.name or "").upper()).removesuffix("...")
+    if usage and not param.required:
+        base = f"[{base}]"
+    return base + ("..." if param.nargs != 1 else "")
+
+
+class EnumChoice:
+    """click's ``Choice`` conversion for an option whose type is an :class:`~enum.Enum`: the
+    member whose value the text is (the command gets the member, as with typer's own);
+    any other text is a usage error (exit 2) in click's words: ``Invalid value for '--format'
+    / '-f': 'xml' is not one of 'text', 'json'.`` (typer's own coercion prefixes pydantic's
+    ``Value error, ``).  Installed by :class:`ClickStyleCommand` as the parameter's runtime
+    coercion (the ``coerce`` of typer's ``RuntimeParam``)."""
+
+    def __init__(self, choices: typing.Sequence[Enum], case_sensitive: bool = True) -> None:
+        self.choices = tuple(choices)
+        self.case_sensitive = case_sensitive
+
+    def _norm(self, text: str, ctx: typing.Any) -> str:
+        if ctx is not None and ctx.token_normalize_func is not None:
+            text = ctx.token_normalize_func(text)
+        return text if self.case_sensitive else text.casefold()
+
+    def convert(self, value: object, param: typing.Any, ctx: typing.Any) -> Enum:
+        """The member ``value`` names, or BadParameter naming every choice."""
+        if isinstance(value, Enum) and value in self.choices:
+            return value
+        text = self._norm(str(value), ctx)
+        for choice in self.choices:
+            if self._norm(str(choice.value), ctx) == text:
+                return choice
+        names = ", ".join(repr(str(c.value)) for c in self.choices)
+        raise typer.BadParameter(f"{value!r} is not one of {names}.", ctx=ctx, param=param)
+
+    def coerce(self, value: object, param: typing.Any, ctx: typing.Any) -> object:
+        """typer's ``RuntimeParam.coerce``: None stays None (an empty tuple for a list)."""
+        many = bool(getattr(param, "multiple", False)) or param.nargs == -1
+        if value is None:
+            return () if many else None
+        if many:
+            return tuple(self.convert(v, param, ctx) for v in typing.cast(typing.Iterable, value))
+        return self.convert(value, param, ctx)
+
+
+def _returning(value: object) -> typing.Callable[[], typing.Any]:
+    return lambda: value
+
+
+class ClickStyleCommand(typer.core.TyperCommand):
+    """typer's command with click's usage line (``[OPTIONS] SPEC``, not ``{SPEC}``), arguments
+    listed by their names alone (``SPEC``, ``PATHS...``: no ``<path>`` placeholder) and
+    click's message for a bad choice (:class:`EnumChoice`)."""
+
+    def __init__(self, *args: typing.Any, **kwargs: typing.Any) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            if not isinstance(param, (typer.core.TyperOption, typer.core.TyperArgument)):
+                continue
+            desc = param.type_descriptor
+            choices = desc.choices
+            if choices and all(isinstance(c, Enum) for c in choices):
+                # typer's coercion of this one parameter (get_runtime_param's RuntimeParam)
+                coercion = EnumChoice(choices, desc.case_sensitive)
+                param.get_runtime_param = _returning(coercion)  # type: ignore[method-assign]
+
+    def collect_usage_pieces(self, ctx: typing.Any) -> list[str]:
+        rv = [self.options_metavar] if self.options_metavar else []
+        for param in self.get_params(ctx):
+            if isinstance(param, typer.core.TyperArgument):
+                rv.append(argument_label(param, usage=True))
+            else:
+                rv.extend(param.get_usage_pieces(ctx))
+        return rv
+
+    def format_options(self, ctx: typing.Any, formatter: typing.Any) -> None:
+        args, opts = [], []
+        for param in self.get_params(ctx):
+            rv = param.get_help_record(ctx)
+            if rv is None:
+                continue
+            if isinstance(param, typer.core.TyperArgument):
+                args.append((argument_label(param), rv[1]))
+            elif param.param_type_name == "option":
+                opts.append(rv)
+        for title, rows in (("Arguments", args), ("Options", opts)):
+            if rows:
+                with formatter.section(title):
+                    formatter.write_dl(rows)
+
+
+# ------------------------------------------------------------------ --verbose
+#: The commands whose text (and Markdown) reports cap long lists: they take ``--verbose``.
+LISTING_COMMANDS = ("check", "gains", "simulate", "robustness", "advise")
+VERBOSE_HELP = "Show every item of long lists in text output; JSON is always complete."
+#: The output formats ``--verbose`` leaves alone: JSON documents hold every item anyway, and
+#: their finding messages stay the same with or without it.
+JSON_FORMATS = ("json", "sarif")
+
+
+def with_verbose(fn: typing.Callable[..., typing.Any]) -> typing.Callable[..., typing.Any]:
+    """``fn`` (a command's callback) with one more option, ``--verbose`` / ``-v``: with it the
+    command runs inside :func:`hetform.analyses.verbosity.full_lists` (every item of every
+    list in the text and Markdown reports and in the findings' messages) unless its
+    ``--format`` is a JSON one (:data:`JSON_FORMATS`)."""
+    if getattr(fn, "lists_every_item", False):
+        return fn
+    sig = inspect.signature(fn)
+    hints = typing.get_type_hints(fn)
+
+    @wraps(fn)
+    def run(*args: typing.Any, verbose: bool = False, **kwargs: typing.Any) -> typing.Any:
+        fmt = kwargs.get("fmt")
+        with full_lists(verbose and getattr(fmt, "value", fmt) not in JSON_FORMATS):
+            return fn(*args, **kwargs)
+
+    option = inspect.Parameter(
+        "verbose",
+        inspect.Parameter.KEYWORD_ONLY,
+        default=typer.Option(False, "--verbose", "-v", help=VERBOSE_HELP),
+        annotation=bool,
+    )
+    run.__signature__ = sig.replace(parameters=[*sig.parameters.values(), option])  # type: ignore[attr-defined]
+    run.__annotations__ = {**hints, "verbose": bool}
+    run.lists_every_item = True  # type: ignore[attr-defined]
+    return run
 
 
 #: The outcomes ``simulate --fail-on`` takes (hetform.nonlinear.results.OUTCOMES but desired).

@@ -41,10 +41,12 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from hetform.core.errors import SpecError
+from hetform.core.executors import Executor
 from hetform.core.model import Formation
 from hetform.dynamics import jacobian, stability
 from hetform.geometry.shape import ShapeResult, diameter, shape_and_target
@@ -79,8 +81,10 @@ __all__ = [
     "RunResult",
     "SimulationResult",
     "SweepResult",
+    "Ensemble",
     "choose_method",
     "default_horizon",
+    "ensemble",
     "load_initial",
     "perturbed_starts",
     "simulate",
@@ -187,6 +191,34 @@ def _summary(runs: Sequence[RunResult]) -> dict[str, float]:
     return {o: sum(1 for r in runs if r.outcome == o) / total for o in OUTCOMES}
 
 
+def run_tasks(
+    X0: np.ndarray, n: int, t_end: float, record: int, vectorized: bool
+) -> list[tuple[np.ndarray, float, int]]:
+    """The tasks of an ensemble: ``(starts, t_end, record)`` per batch of runs.
+
+    Vectorized: batches of at most :data:`BATCH_STATE` unknowns (``BATCH_STATE // 2n`` runs),
+    each stacked into one ODE system; else one run per task.  ``record`` counts the runs of
+    the batch whose trajectories are kept (the first ``record`` runs overall).  The split
+    depends only on the ensemble, never on where it runs.
+    """
+    R = X0.shape[0]
+    size = max(1, min(R, BATCH_STATE // (2 * n))) if vectorized else 1
+    return [
+        (X0[b0 : min(R, b0 + size)], t_end, max(0, min(record - b0, size)))
+        for b0 in range(0, R, size)
+    ]
+
+
+def _run_task(
+    eng: Engine, item: tuple[np.ndarray, float, int]
+) -> tuple[list[RunResult], list[np.ndarray], list[np.ndarray], float]:
+    """Task: integrate one batch of runs; its results and the seconds it took."""
+    X0, t_end, record = item
+    start = _time.perf_counter()
+    o, tr, tm = eng.run(X0, t_end, record=record)
+    return o, tr, tm, _time.perf_counter() - start
+
+
 def simulate(
     formation: Formation,
     initial: np.ndarray,
@@ -204,6 +236,7 @@ def simulate(
     sigma: float | None = None,
     seed: int | None = None,
     progress: Callable[[float, float], None] | None = None,
+    executor: Executor | None = None,
 ) -> SimulationResult:
     """Integrate the nonlinear closed loop from each initial configuration and classify the runs.
 
@@ -233,12 +266,85 @@ def simulate(
     sigma, seed : optional
         Recorded in the result (how ``initial`` was drawn).
     progress : callable, optional
-        ``progress(done, total)`` in run-time units after each chunk.
+        ``progress(done, total)`` in run-time units after each task (batch of runs).
+    executor : Executor, optional
+        Where the batches of runs are integrated (:mod:`hetform.core.executors`; default:
+        here).  The batches (:func:`run_tasks`) do not depend on the executor, so neither
+        do the results; ``wall_time`` is the sum of the batches' times.
 
     Returns
     -------
     SimulationResult
     """
+    plan = ensemble(
+        formation, initial, target=target, gains=gains, shape=shape, t_end=t_end, tol=tol,
+        rtol=rtol, atol_rel=atol_rel, vectorized=vectorized, method=method, record=record,
+        sigma=sigma, seed=seed,
+    )  # fmt: skip
+    outs = []
+    done, total = 0, float(plan.runs)
+    for out in (executor or Executor()).map(_run_task, plan.items, shared=plan.engine):
+        outs.append(out)
+        done += len(out[0])
+        if progress is not None:
+            progress(done * plan.t_end, total * plan.t_end)
+    return plan.result(outs)
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """An ensemble set up (:func:`ensemble`): its engine, its tasks, how to assemble them."""
+
+    engine: Engine
+    items: list[tuple[np.ndarray, float, int]]
+    runs: int
+    t_end: float
+    tol: float
+    sigma: float | None
+    seed: int | None
+    vectorized: bool
+    tolerances: dict[str, float]
+
+    def result(
+        self, outs: Sequence[tuple[list[RunResult], list[np.ndarray], list[np.ndarray], float]]
+    ) -> SimulationResult:
+        """The SimulationResult of the tasks' outputs, in task order."""
+        runs = [r for o in outs for r in o[0]]
+        return SimulationResult(
+            tuple(runs),
+            _summary(runs),
+            self.sigma,
+            self.seed,
+            float(self.t_end),
+            float(self.tol),
+            float(sum(o[3] for o in outs)),
+            self.vectorized,
+            self.engine.method,
+            tuple(t for o in outs for t in o[1]),
+            tuple(t for o in outs for t in o[2]),
+            dict(self.tolerances),
+        )
+
+
+def ensemble(
+    formation: Formation,
+    initial: np.ndarray,
+    *,
+    target: np.ndarray | None = None,
+    gains: Sequence[float] | np.ndarray | None = None,
+    shape: ShapeResult | None = None,
+    t_end: float | None = None,
+    tol: float = CONVERGE_TOL,
+    rtol: float = RTOL,
+    atol_rel: float = ATOL_REL,
+    vectorized: bool = True,
+    method: str | None = None,
+    record: int = 0,
+    sigma: float | None = None,
+    seed: int | None = None,
+) -> Ensemble:
+    """:func:`simulate`'s set-up (the parameters are its own): horizon, method, engine and
+    the tasks (:func:`run_tasks`), before any run is integrated."""
     shape, target = shape_and_target(formation, shape, target)
     X0 = np.asarray(initial, dtype=float)
     if X0.ndim == 2:
@@ -251,37 +357,6 @@ def simulate(
     if method is None:
         method = choose_method(formation, target, fld, t_end)
     eng = Engine(formation, fld, shape, tol, rtol, atol_rel * diameter(target), method)
-    start = _time.perf_counter()
-    if vectorized:
-        # stacked in batches: one solve_ivp call per batch of at most BATCH_STATE unknowns
-        R = X0.shape[0]
-        size = max(1, min(R, BATCH_STATE // (2 * formation.n)))
-        runs, trajs, times = [], [], []
-        for b0 in range(0, R, size):
-            b1 = min(R, b0 + size)
-
-            def in_batch(done: float, total: float, b0: int = b0, b1: int = b1) -> None:
-                if progress is not None:
-                    progress((b0 + done / total * (b1 - b0)) * t_end, R * t_end)
-
-            o, tr, tm = eng.run(X0[b0:b1], t_end, record=max(0, record - b0), progress=in_batch)
-            runs.extend(o)
-            trajs.extend(tr)
-            times.extend(tm)
-    else:
-        runs, trajs, times = [], [], []
-        R = X0.shape[0]
-        for r in range(R):
-
-            def sub(done: float, total: float, r: int = r) -> None:
-                if progress is not None:
-                    progress(r * t_end + done, R * t_end)
-
-            o, tr, tm = eng.run(X0[r : r + 1], t_end, record=1 if r < record else 0, progress=sub)
-            runs.extend(o)
-            trajs.extend(tr)
-            times.extend(tm)
-    wall = _time.perf_counter() - start
     tols = {
         "tol": float(tol),
         "retire_factor": RETIRE_FACTOR,
@@ -291,19 +366,9 @@ def simulate(
         "rtol": float(rtol),
         "atol": float(atol_rel * diameter(target)),
     }
-    return SimulationResult(
-        tuple(runs),
-        _summary(runs),
-        sigma,
-        seed,
-        float(t_end),
-        float(tol),
-        wall,
-        vectorized,
-        method,
-        tuple(trajs),
-        tuple(times),
-        tols,
+    items = run_tasks(X0, formation.n, t_end, record, vectorized)
+    return Ensemble(
+        eng, items, X0.shape[0], float(t_end), float(tol), sigma, seed, vectorized, tols
     )
 
 
@@ -326,39 +391,51 @@ def sweep(
     target: np.ndarray | None = None,
     shape: ShapeResult | None = None,
     progress: Callable[[float, float], None] | None = None,
+    executor: Executor | None = None,
     **options: object,
 ) -> SweepResult:
     """Basin estimate: an ensemble of ``runs`` perturbed starts per ``sigma``.
 
     Every sigma scales the same normal draws (:func:`perturbed_starts`).  The
     ``largest_certain`` sigma is the largest one up to which all runs converged to
-    the desired shape.
+    the desired shape.  The batches of every sigma are the tasks of one map over
+    ``executor`` (the ensembles are independent); each sigma's result is that of
+    :func:`simulate` on its starts.
     """
     shape, target = shape_and_target(formation, shape, target)
-    results = []
-    k = len(sigmas)
-    for i, s in enumerate(sigmas):
-
-        def sub(done: float, total: float, i: int = i) -> None:
-            if progress is not None:
-                progress(i + done / total, float(k))
-
-        X0 = perturbed_starts(target, float(s), runs, seed)
-        results.append(
-            simulate(
-                formation,
-                X0,
-                target=target,
-                shape=shape,
-                sigma=float(s),
-                seed=seed,
-                progress=sub,
-                **options,  # type: ignore[arg-type]
-            )
-        )
+    plans = [
+        ensemble(
+            formation,
+            perturbed_starts(target, float(s), runs, seed),
+            target=target,
+            shape=shape,
+            sigma=float(s),
+            seed=seed,
+            **options,  # type: ignore[arg-type]
+        )  # fmt: skip
+        for s in sigmas
+    ]
+    flat = [(i, item) for i, plan in enumerate(plans) for item in plan.items]
+    outs: list[list[tuple[list[RunResult], list[np.ndarray], list[np.ndarray], float]]] = [
+        [] for _ in plans
+    ]
+    engines = [plan.engine for plan in plans]
+    for done, out in enumerate((executor or Executor()).map(_sweep_task, flat, shared=engines), 1):
+        outs[flat[done - 1][0]].append(out)
+        if progress is not None:
+            progress(done / len(flat) * len(plans), float(len(plans)))
+    results = [plan.result(out) for plan, out in zip(plans, outs)]
     return SweepResult(
         tuple(float(s) for s in sigmas), tuple(results), largest_certain(sigmas, results)
     )
+
+
+def _sweep_task(
+    engines: Sequence[Engine], item: tuple[int, tuple[np.ndarray, float, int]]
+) -> tuple[list[RunResult], list[np.ndarray], list[np.ndarray], float]:
+    """Task of a sweep: one batch of the ensemble of sigma number ``item[0]``."""
+    i, task = item
+    return _run_task(engines[i], task)
 
 
 def outcome_fractions(result: SimulationResult) -> Mapping[str, float]:

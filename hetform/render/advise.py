@@ -18,6 +18,7 @@ from rich.table import Table
 
 from hetform import __version__
 from hetform.analyses.advise import AdviceResult, Alternative, StepHealth, StepProblem
+from hetform.analyses.verbosity import list_limit
 from hetform.core.model import Formation
 from hetform.render.design import md_row
 from hetform.render.json import document, finite_number
@@ -161,7 +162,8 @@ def apply_hint(res: AdviceResult) -> str:
 
 
 # ------------------------------------------------------------------ text and Markdown
-#: Rejected candidates named per step in the text report (all of them in Markdown and JSON).
+#: Rejected candidates named per step in the text report (all of them in Markdown and JSON,
+#: and in the text with ``--verbose``).
 REJECTED_LINES = 3
 
 
@@ -184,7 +186,7 @@ def render_advice_text(res: AdviceResult, console: Console) -> None:
         for row in alternative_rows(res, p):
             t.add_row(*[row[i] for i in keep])
         console.print(t)
-        for line in detail_lines(p, REJECTED_LINES):
+        for line in detail_lines(p, list_limit(REJECTED_LINES)):
             say(line)
     for n in res.notes:
         say(f"note: {n}")

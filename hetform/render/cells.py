@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from hetform.analyses.check import GainsReport
-from hetform.analyses.robustness import RobustnessResult, StepMode
+from hetform.analyses.robustness_results import RobustnessResult, StepMode
 from hetform.core.model import Finding
 from hetform.synthesis import format_intervals
 
@@ -107,7 +107,8 @@ MIN_RATE_COLUMN = "least k for rate R"
 
 
 # ------------------------------------------------------------- robustness
-#: Stable assignments listed one per line in text and Markdown (JSON has all).
+#: Stable assignments listed one per line in text and Markdown (JSON has all; so have the
+#: text and Markdown with ``--verbose``).
 ROBUST_LIST_LIMIT = 64
 
 
@@ -246,8 +247,27 @@ GAINS_LEGEND = (
 )
 
 
+def assignment_tally_lines(res: RobustnessResult) -> list[str]:
+    """The search's counts: unsafe ones by first failing condition, safe ones by size, the best."""
+    a = res.assignments
+    out = []
+    unsafe = [f"{c} {why}" for why, c in a.unsafe.items() if c]
+    if unsafe:
+        out.append("not safe: " + ", ".join(unsafe) + " (the first condition that fails)")
+    sizes = [f"{c} with {k}" for k, c in enumerate(a.safe_by_size) if c]
+    if sizes:
+        out.append("safe, by agents switched: " + ", ".join(sizes))
+    if a.best is not None:
+        out.append(
+            f"largest rate of a safe assignment: {rate_cell(a.best.rate)} switching "
+            + _robust_ids(res, a.best.switched)
+        )
+    return out
+
+
 def safe_assignment_lines(res: RobustnessResult) -> list[str]:
-    """One line per safe assignment: the switched agents and the rate."""
+    """One line per safe assignment kept (all, or the first ones when the records are not
+    all kept): the switched agents and the rate."""
     a = res.assignments
     return [
         _robust_ids(res, r.switched) + f" rate {rate_cell(r.rate)}" for r in a.records if r.safe

@@ -17,7 +17,7 @@ import numpy as np
 
 from hetform import __version__
 from hetform.analyses.check import FileReport, GainsReport
-from hetform.analyses.robustness import (
+from hetform.analyses.robustness_results import (
     SAFE_DEFINITION,
     Assignment,
     AssignmentSearch,
@@ -657,6 +657,15 @@ def _assignmentsearch_document(
         "samples": x.samples,
         "stable": x.stable,
         "skipped_stability": x.skipped_stability,
+        "unsafe": dict(x.unsafe),
+        "safe_by_switched": list(x.safe_by_size),
+        "best": None
+        if x.best is None
+        else {
+            "switched": [formation.ids[i] for i in x.best.switched],
+            "rate": _num(x.best.rate),
+        },
+        "records_kept": x.records_kept,
         "records": [document(r, formation) for r in x.records],
     }
 

@@ -10,7 +10,8 @@ from collections.abc import Sequence
 
 from hetform import __version__
 from hetform.analyses.check import FileReport, GainsReport
-from hetform.analyses.robustness import SAFE_DEFINITION, RobustnessResult
+from hetform.analyses.robustness_results import SAFE_DEFINITION, RobustnessResult
+from hetform.analyses.verbosity import list_limit
 from hetform.core.model import Formation
 from hetform.dynamics import Stability
 from hetform.render.cells import (
@@ -19,6 +20,7 @@ from hetform.render.cells import (
     ROBUST_MERGE_LEGEND,
     ROBUST_PAIR_COLUMNS,
     ROBUST_SINGLE_COLUMNS,
+    assignment_tally_lines,
     finding_line,
     gains_columns,
     gains_rows,
@@ -239,10 +241,14 @@ def robustness_markdown(res: RobustnessResult, *, standalone: bool = True) -> st
     a = res.assignments
     out.append(f"{h} Sensing assignments\n")
     out.append(f"{a.strategy}. Safe: {a.stable} of {a.evaluated} evaluated.\n")
+    out += [f"{ln}.\n" for ln in assignment_tally_lines(res)]
     lines = safe_assignment_lines(res)
-    out += [f"- {ln}" for ln in lines[:ROBUST_LIST_LIMIT]]
-    if len(lines) > ROBUST_LIST_LIMIT:
-        out.append(f"- ... {len(lines) - ROBUST_LIST_LIMIT} more (see `--format json`)")
+    if not a.records_kept:
+        out.append(f"The first {len(lines)} safe assignments (`--records` keeps all):\n")
+    limit = list_limit(ROBUST_LIST_LIMIT)
+    out += [f"- {ln}" for ln in lines[:limit]]
+    if len(lines) > limit:
+        out.append(f"- ... {len(lines) - limit} more (see `--format json`)")
     for note in res.notes:
         out.append(f"\nNote: {note}")
     tol = ", ".join(f"{k} = {v:g}" for k, v in res.tolerances.items())

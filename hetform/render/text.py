@@ -13,7 +13,8 @@ from rich.console import Console
 from rich.table import Table
 
 from hetform.analyses.check import STATUS_CERTIFIED, STATUS_FAILED, FileReport, GainsReport
-from hetform.analyses.robustness import RobustnessResult
+from hetform.analyses.robustness_results import RobustnessResult
+from hetform.analyses.verbosity import list_limit
 from hetform.core.model import Finding
 from hetform.geometry.structure import CASE_DESCRIPTIONS
 from hetform.render.cells import (
@@ -24,6 +25,7 @@ from hetform.render.cells import (
     ROBUST_MERGE_LEGEND,
     ROBUST_PAIR_COLUMNS,
     ROBUST_SINGLE_COLUMNS,
+    assignment_tally_lines,
     finding_line,
     gains_columns,
     gains_rows,
@@ -105,11 +107,16 @@ def render_text(reports: Sequence[FileReport], console: Console, *, details: boo
         console.print(f"{n_ok} of {len(reports)} file(s) certified", highlight=False)
 
 
+#: The agents and merge-order tables of ``check`` are printed up to this many rows (any number
+#: with ``--verbose``).
+TABLE_ROWS = 60
+
+
 def _tables(rep: FileReport, console: Console) -> None:
     f = rep.formation
     assert f is not None and rep.persistence is not None and rep.shape is not None
     per, shp = rep.persistence, rep.shape
-    if f.n <= 60:
+    if f.n <= list_limit(TABLE_ROWS):
         t = Table(title="agents", title_justify="left")
         for c in ("agent", "sensing", "out-degree", "DOF", "position (selected realization)"):
             t.add_column(c)
@@ -123,7 +130,7 @@ def _tables(rep: FileReport, console: Console) -> None:
             )
             t.add_row(a.id, a.sensing, str(per.out_degree[i]), str(per.dof[i]), p)
         console.print(t)
-    if rep.merge is not None and rep.merge.steps and len(rep.merge.steps) <= 60:
+    if rep.merge is not None and rep.merge.steps and len(rep.merge.steps) <= list_limit(TABLE_ROWS):
         t = Table(
             title="merge order" + (" (derived)" if rep.merge.derived else ""), title_justify="left"
         )
@@ -226,23 +233,26 @@ def render_gains_text(reports: Sequence[GainsReport], console: Console) -> None:
         print_findings(console, g.path, g.findings)
 
 
-#: At most this many violated edges and explanation lines per undesired or moving outcome.
+#: At most this many violated edges and explanation lines per undesired or moving outcome
+#: (every one with ``--verbose``, :func:`hetform.analyses.verbosity.list_limit`).
 NOTE_ITEMS = 8
-#: At most this many steps' small-gain reasons in the text report (all of them in JSON).
+#: At most this many steps' small-gain reasons in the text report (all of them in JSON and
+#: with ``--verbose``).
 SMALL_GAIN_LINES = 8
 
 
 def _small_gain_text(res: GainsResult, console: Console) -> None:
     """Why k* is 0 (or undecided, or below the range) where the small-gain expansion decided it."""
     picked = [s for s in res.steps if s.min_gain_reason and _expansion_decided(s)]
-    for s in picked[:SMALL_GAIN_LINES]:
+    limit = list_limit(SMALL_GAIN_LINES)
+    for s in picked[:limit]:
         what = "undecided" if s.exact_min_gain is None else f"= {s.exact_min_gain:.4g}"
         console.print(
             f"step {s.index}: k* {what} — {s.min_gain_reason}", highlight=False, markup=False
         )
-    if len(picked) > SMALL_GAIN_LINES:
+    if len(picked) > limit:
         console.print(
-            f"... and {len(picked) - SMALL_GAIN_LINES} more steps (min_gain_reason in --format json)",
+            f"... and {len(picked) - limit} more steps (min_gain_reason in --format json)",
             highlight=False, markup=False,
         )  # fmt: skip
 
@@ -364,18 +374,19 @@ def render_simulate_text(path: str, sim: object, formation: object, console: Con
         if c is not None and r.outcome in ("undesired", "moving"):
             key = (r.outcome, tuple(v.edge for v in c.violated))
             notes.setdefault(key, (r, c))
+    limit = list_limit(NOTE_ITEMS)
     for (o, edges), (run, cl) in notes.items():
         st = "stable" if getattr(run, "stable", None) else "unstable"
-        shown = list(edges[:NOTE_ITEMS]) + (
-            [f"... and {len(edges) - NOTE_ITEMS} more"] if len(edges) > NOTE_ITEMS else []
+        shown = list(edges[:limit]) + (
+            [f"... and {len(edges) - limit} more"] if len(edges) > limit else []
         )
         console.print(f"{o} ({st}): violates {', '.join(shown)}", highlight=False, markup=False)
         why = list(getattr(cl, "notes", ()))
-        for line in why[:NOTE_ITEMS]:  # one line each: the common velocity, then per agent
+        for line in why[:limit]:  # one line each: the common velocity, then per agent
             console.print(f"  {line}", highlight=False, markup=False)
-        if len(why) > NOTE_ITEMS:
+        if len(why) > limit:
             console.print(
-                f"  ... and {len(why) - NOTE_ITEMS} more (all in --format json)",
+                f"  ... and {len(why) - limit} more (all in --format json)",
                 highlight=False, markup=False,
             )  # fmt: skip
     console.print(
@@ -518,14 +529,18 @@ def render_robustness_text(res: RobustnessResult, console: Console) -> None:
             console.print(ROBUST_MERGE_LEGEND, highlight=False, markup=False)
     a = res.assignments
     console.print(f"assignments: {a.strategy}", highlight=False, markup=False)
+    for ln in assignment_tally_lines(res):
+        console.print(ln, highlight=False, markup=False)
     lines = safe_assignment_lines(res)
+    limit = list_limit(ROBUST_LIST_LIMIT)
     console.print(
-        f"safe assignments (switched agents), {len(lines)} of {a.evaluated} evaluated"
-        + (f", first {ROBUST_LIST_LIMIT}:" if len(lines) > ROBUST_LIST_LIMIT else ":"),
+        f"safe assignments (switched agents), {a.stable} of {a.evaluated} evaluated"
+        + ("" if a.records_kept else f"; the first {len(lines)} kept (--records keeps all)")
+        + (f", first {limit}:" if len(lines) > limit else ":"),
         highlight=False,
         markup=False,
     )
-    for ln in lines[:ROBUST_LIST_LIMIT]:
+    for ln in lines[:limit]:
         console.print("  " + ln, highlight=False, markup=False)
     if a.skipped_stability:
         console.print(

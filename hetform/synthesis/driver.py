@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hetform.core.executors import Executor
 from hetform.core.model import Finding, Formation
 from hetform.core.threads import one_blas_thread
 from hetform.dynamics import (
@@ -580,7 +581,12 @@ def _final_margins(
 
 @one_blas_thread
 def certify_steps(
-    formation: Formation, target: np.ndarray, merge: MergeResult, gains: Sequence[float]
+    formation: Formation,
+    target: np.ndarray,
+    merge: MergeResult,
+    gains: Sequence[float],
+    *,
+    executor: Executor | None = None,
 ) -> tuple[StepStability, ...]:
     """Certify every intermediate formation of ``merge`` at fixed ``gains``.
 
@@ -590,15 +596,45 @@ def certify_steps(
     :func:`hetform.dynamics.eigenvector_certificate` above :data:`settings.FAST_BLOCK`
     coordinates).  A step is certified when every block is, and the sub-formation
     has a single sink component.
+
+    With a parallel ``executor`` (:mod:`hetform.core.executors`) the steps are split into
+    contiguous segments, :data:`settings.STEP_SEGMENTS_PER_WORKER` per worker; a segment
+    replays the structure of the steps before it (cheap) and analyses every block of its
+    first step afresh, then goes on incrementally.  A block's verdict depends only on its
+    rows, which a replay builds identically, and a step's result is the maximum (and the
+    conjunction) over its blocks: the result is the same for every split.
     """
+    n_steps = len(merge.steps)
+    shared = (formation, target, merge, tuple(float(g) for g in gains))
+    if executor is None or executor.spec.serial or n_steps < 2:
+        return _certify_segment(shared, (0, n_steps))
+    per = max(1, math.ceil(n_steps / (settings.STEP_SEGMENTS_PER_WORKER * executor.workers)))
+    segments = [(a, min(a + per, n_steps)) for a in range(0, n_steps, per)]
+    return tuple(
+        s for part in executor.map(_certify_segment, segments, shared=shared) for s in part
+    )
+
+
+def _certify_segment(
+    shared: tuple[Formation, np.ndarray, MergeResult, tuple[float, ...]],
+    segment: tuple[int, int],
+) -> tuple[StepStability, ...]:
+    """Task: :func:`certify_steps` of the steps ``range(*segment)`` (the earlier ones replayed)."""
+    formation, target, merge, gain_values = shared
+    gains = list(gain_values)
+    s0, s1 = segment
     unit = edge_blocks(formation, target, np.ones(formation.m))
     cache = BlockCache()
     placed: list[int] = []
     out = []
     struct = ComponentTracker(formation)
-    for si, st in enumerate(merge.steps):
+    for si, st in enumerate(merge.steps[:s1]):
         placed = placed + list(st.agents)
         dirty = struct.place(st.agents)
+        if si < s0:
+            continue
+        if si == s0 and s0 > 0:
+            dirty = frozenset(placed)  # a fresh cache: every block of this step is analysed
         fixed = GainView(gains, struct.active)
         sysm = StepSystem(
             formation, target, placed, fixed, {}, unit, cache, dirty, True, structure=struct

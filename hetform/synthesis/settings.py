@@ -92,3 +92,8 @@ RANK1_REUSE_RTOL = 1e-12
 #: ``gains-maximize-skipped`` info says so and the gains chosen per step stay.
 MAXIMIZE_AGENTS = 60
 MAXIMIZE_VARIABLES = 60
+
+#: ``certify_steps`` with a parallel executor: contiguous segments of merge steps per worker
+#: (later steps cost more, their sink block is larger; several segments per worker keep the
+#: workers busy to the end).
+STEP_SEGMENTS_PER_WORKER = 4

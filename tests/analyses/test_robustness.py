@@ -348,7 +348,8 @@ def test_pair_category_table():
 
 def test_sampled_strategy_counts_honestly():
     """Beyond the limit: spec + singles + neighbouring pairs + distinct seeded samples;
-    `evaluated` is the number of distinct assignments, the progress callback sees each."""
+    `evaluated` is the number of distinct assignments, the progress callback counts them all
+    (once per task: increasing, ending at the total)."""
     f = _load("six-agents.yaml")
     calls: list[tuple[int, int]] = []
     res = robustness(
@@ -361,7 +362,8 @@ def test_sampled_strategy_counts_honestly():
     assert 1 + 6 + n_pairs <= a.evaluated <= 1 + 6 + n_pairs + 10
     assert set(switched[: 1 + 6]) == {()} | {(i,) for i in range(6)}
     assert not a.exhaustive and a.total == 64 and (a.seed, a.samples) == (5, 10)
-    assert calls[-1] == (a.evaluated, a.evaluated) and len(calls) == a.evaluated
+    assert calls[-1] == (a.evaluated, a.evaluated)
+    assert all(d1 < d2 for (d1, _), (d2, _) in zip(calls, calls[1:]))
     assert a.stable == sum(r.safe for r in a.records)
     again = robustness(f, exhaustive_limit=3, samples=10, seed=5)
     assert [r.switched for r in again.assignments.records] == switched

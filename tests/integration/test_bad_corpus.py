@@ -25,6 +25,7 @@ from typer.testing import CliRunner
 
 from hetform.analyses.check import STATUS_CERTIFIED, STATUS_ERROR, STATUS_FAILED, check_path
 from hetform.cli import app
+from hetform.core.executors import Executor
 
 HERE = Path(__file__).resolve().parents[1]
 BAD = HERE / "bad"
@@ -505,7 +506,7 @@ def test_unreadable_file_is_a_finding_even_as_root(tmp_path, monkeypatch):
         raise PermissionError(errno.EACCES, "Permission denied", str(name))
 
     monkeypatch.setattr(batch, "open", deny, raising=False)  # shadows the builtin in batch
-    (rep,) = batch.check_sources([p], Config(), 1, "-", lambda: b"")
+    (rep,) = batch.check_sources([p], Config(), Executor(), "-", lambda: b"")
     assert rep.status == "error"
     (f,) = rep.findings
     assert f.rule == "spec-unreadable" and f.severity == "error" and f.line is None

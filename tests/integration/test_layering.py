@@ -37,7 +37,7 @@ LAYERS = [
 #: Each layer's modules, in the order in which they may import each other (a package's
 #: ``__init__`` is its layer's name and comes last in it).
 MODULES: dict[str, list[str]] = {
-    "core": ["core.threads", "core.errors", "core.model", "core.rules", "core"],
+    "core": ["core.threads", "core.errors", "core.executors", "core.model", "core.rules", "core"],
     "io": [
         "io.strict_yaml",
         "io.values",
@@ -101,8 +101,10 @@ MODULES: dict[str, list[str]] = {
         "nonlinear",
     ],
     "analyses": [
+        "analyses.verbosity",
         "analyses.generate",
         "analyses.check",
+        "analyses.robustness_results",
         "analyses.robustness",
         "analyses.config",
         "analyses.batch",
@@ -129,7 +131,16 @@ MODULES: dict[str, list[str]] = {
         "render.html",
         "render",
     ],
-    "cli": ["cli.common", "cli.commands", "cli.design", "cli.advise", "cli"],
+    "cli": [
+        "cli.common",
+        "cli.executor",
+        "cli.commands",
+        "cli.design",
+        "cli.advise",
+        "cli.generate",
+        "cli.robustness",
+        "cli",
+    ],
 }
 #: Root modules: the documented Python API names (re-exports, imported by no module of
 #: the package) and ``python -m hetform``.
