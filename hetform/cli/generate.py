@@ -103,7 +103,7 @@ def _generate_paths(out: Path, count: int, seed: int) -> list[Path]:
         return [out]
     try:
         paths = [Path(text.format(i=i, seed=seed + i)) for i in range(count)]
-    except (KeyError, IndexError, ValueError) as exc:
+    except (KeyError, IndexError, ValueError, AttributeError, TypeError) as exc:
         err(
             f"-o {text}: a pattern may hold {{i}} and {{seed}} only ({type(exc).__name__}: "
             f"{exc}); e.g. -o specs/grown-{{i}}.yaml"

@@ -48,7 +48,7 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from hetform.core.errors import HetformError, UsageError
 from hetform.core.threads import BLAS_THREADS
@@ -148,9 +148,20 @@ def _cpus() -> int:
 
 
 # ------------------------------------------------------------------- the task wrapper
+_CONTROLLER: list[ThreadpoolController] = []
+
+
 def _call(fn: Callable[[Any, T], R], shared: Any, item: T) -> R:
-    """``fn(shared, item)`` with :data:`~hetform.core.threads.BLAS_THREADS` BLAS threads."""
-    with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+    """``fn(shared, item)`` with :data:`~hetform.core.threads.BLAS_THREADS` BLAS threads.
+
+    One ``ThreadpoolController`` per process, made at the first task after numpy's and
+    scipy's BLAS are loaded (making one scans the loaded libraries: ~2 ms, per task otherwise).
+    """
+    if not _CONTROLLER:
+        import scipy.linalg  # noqa: F401  (loads scipy's BLAS before the scan)
+
+        _CONTROLLER.append(ThreadpoolController())
+    with _CONTROLLER[0].limit(limits=BLAS_THREADS, user_api="blas"):
         return fn(shared, item)
 
 
@@ -237,19 +248,30 @@ class DaskExecutor(Executor):
         self.spec = spec
         self._cluster = None
         if spec.kind == "dask-local":
-            import logging
+            import warnings
 
             n = spec.workers or _cpus()
-            self._cluster = distributed.LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
+            with warnings.catch_warnings():  # "Port 8787 is already in use": no dashboard here
+                warnings.simplefilter("ignore", UserWarning)
+                self._cluster = self._local_cluster(distributed, n)
             address: Any = self._cluster
         else:
             address = f"tcp://{spec.address}"
+        self._connect(distributed, spec, address)
+
+    @staticmethod
+    def _local_cluster(distributed: Any, n: int) -> Any:
+        import logging
+
+        return distributed.LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+
+    def _connect(self, distributed: Any, spec: ExecutorSpec, address: Any) -> None:
         try:
             self.client = distributed.Client(address, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
@@ -262,7 +284,11 @@ class DaskExecutor(Executor):
             ) from None
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
         if spec.kind == "dask":
-            _check_workers(self.client, spec)
+            try:
+                _check_workers(self.client, spec)
+            except UsageError:
+                self.close()
+                raise
 
     def map(self, fn: Callable[[Any, T], R], items: Iterable[T], shared: Any = None) -> Iterator[R]:
         client = self.client
@@ -354,4 +380,5 @@ def open_executor(spec: ExecutorSpec | str | None) -> Executor:
 
 def chunks(total: int, size: int) -> list[tuple[int, int]]:
     """``[(start, stop), ...]`` covering ``range(total)`` in pieces of ``size`` (the last shorter)."""
-    return [(a, min(a + size, total)) for a in range(0, total, max(1, size))]
+    size = max(1, size)
+    return [(a, min(a + size, total)) for a in range(0, total, size)]

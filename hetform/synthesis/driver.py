@@ -597,22 +597,19 @@ def certify_steps(
     coordinates).  A step is certified when every block is, and the sub-formation
     has a single sink component.
 
-    With a parallel ``executor`` (:mod:`hetform.core.executors`) the steps are split into
-    contiguous segments, :data:`settings.STEP_SEGMENTS_PER_WORKER` per worker; a segment
-    replays the structure of the steps before it (cheap) and analyses every block of its
-    first step afresh, then goes on incrementally.  A block's verdict depends only on its
-    rows, which a replay builds identically, and a step's result is the maximum (and the
-    conjunction) over its blocks: the result is the same for every split.
+    The steps are split into contiguous segments (:data:`settings.STEP_SEGMENTS`, at least
+    :data:`settings.STEP_SEGMENT_MIN` steps each), the tasks of ``executor``
+    (:mod:`hetform.core.executors`; default: here, one after the other).  A segment replays
+    the structure of the steps before it (cheap), analyses every block of its first step
+    afresh and goes on incrementally.  The split depends only on the number of steps, so the
+    result is the same on every executor and number of workers.
     """
     n_steps = len(merge.steps)
     shared = (formation, target, merge, tuple(float(g) for g in gains))
-    if executor is None or executor.spec.serial or n_steps < 2:
-        return _certify_segment(shared, (0, n_steps))
-    per = max(1, math.ceil(n_steps / (settings.STEP_SEGMENTS_PER_WORKER * executor.workers)))
+    per = max(settings.STEP_SEGMENT_MIN, math.ceil(n_steps / settings.STEP_SEGMENTS))
     segments = [(a, min(a + per, n_steps)) for a in range(0, n_steps, per)]
-    return tuple(
-        s for part in executor.map(_certify_segment, segments, shared=shared) for s in part
-    )
+    ex = executor if executor is not None else Executor()
+    return tuple(s for part in ex.map(_certify_segment, segments, shared=shared) for s in part)
 
 
 def _certify_segment(
