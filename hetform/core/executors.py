@@ -261,6 +261,7 @@ class DaskExecutor(Executor):
 
     @staticmethod
     def _local_cluster(distributed: Any, n: int) -> Any:
+        """A LocalCluster of ``n`` one-thread worker processes, no dashboard, quiet logs."""
         import logging
 
         return distributed.LocalCluster(
