@@ -342,11 +342,13 @@ class ClickStyleCommand(typer.core.TyperCommand):
         for param in self.params:
             if not isinstance(param, (typer.core.TyperOption, typer.core.TyperArgument)):
                 continue
-            desc = param.type_descriptor
-            choices = desc.choices
+            # typer >= 0.29 coerces through a type descriptor (older ones use click's Choice,
+            # whose message is click's already)
+            desc = getattr(param, "type_descriptor", None)
+            choices = getattr(desc, "choices", None)
             if choices and all(isinstance(c, Enum) for c in choices):
                 # typer's coercion of this one parameter (get_runtime_param's RuntimeParam)
-                coercion = EnumChoice(choices, desc.case_sensitive)
+                coercion = EnumChoice(choices, getattr(desc, "case_sensitive", True))
                 param.get_runtime_param = _returning(coercion)  # type: ignore[method-assign]
 
     def collect_usage_pieces(self, ctx: typing.Any) -> list[str]:
