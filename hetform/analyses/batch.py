@@ -26,7 +26,7 @@ from pathlib import Path
 
 from hetform.analyses.check import STATUS_ERROR, FileReport, check_text
 from hetform.analyses.config import Config, apply_config
-from hetform.analyses.verbosity import full_lists_on, set_full_lists
+from hetform.analyses.verbosity import full_lists, full_lists_on
 from hetform.core.errors import UsageError
 from hetform.core.executors import Executor
 from hetform.core.model import Finding
@@ -159,8 +159,8 @@ def _check_bytes(
 def _check_task(shared: tuple[Config, bool, bool], src: str) -> FileReport | None:
     """Task: :func:`_check_file` of one of many files (``--verbose`` as in the caller)."""
     config, skip, full = shared
-    set_full_lists(full)
-    return _check_file(src, config, skip)
+    with full_lists(full):  # scoped: the serial executor runs tasks in the caller's process
+        return _check_file(src, config, skip)
 
 
 def _check_file(

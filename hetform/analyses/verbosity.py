@@ -5,8 +5,8 @@ json)``, the first 64 safe assignments, 8 lines per moving formation); the JSON 
 always hold every item in their data.  ``hetform ... --verbose`` lifts the caps for one
 command: it runs the command inside :func:`full_lists`, and every place that caps a list asks
 :func:`list_limit` for its limit.  Finding messages are written when the analysis runs, so
-the analyses read the setting too (this module is below them); worker processes get it from
-:func:`set_full_lists` (a process pool's initializer).
+the analyses read the setting too (this module is below them); a task run by an executor
+gets it with its arguments and runs inside :func:`full_lists` (e.g. ``batch._check_task``).
 
 The setting is a :class:`contextvars.ContextVar`: a library caller may use ``with
 full_lists(): ...`` as well, and it never leaks out of the ``with`` block.
@@ -35,11 +35,6 @@ def full_lists(on: bool = True) -> Iterator[None]:
         yield
     finally:
         _FULL_LISTS.reset(token)
-
-
-def set_full_lists(on: bool) -> None:
-    """Set the setting for the rest of this process (the initializer of a worker process)."""
-    _FULL_LISTS.set(on)
 
 
 def list_limit(limit: int) -> int:
