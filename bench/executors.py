@@ -104,15 +104,16 @@ def robustness_full(n: int, executors: tuple[str, ...]) -> list[dict[str, Any]]:
 def robustness_slice(n: int, executors: tuple[str, ...]) -> list[dict[str, Any]]:
     """The first SLICE_CHUNKS exhaustive tasks of ``n`` agents (extrapolated to 2^n)."""
     from hetform.analyses import robustness as R
+    from hetform.core.executors import chunks
 
     f = _grow(n)
     base = R.baseline(f)
     head = [(), *((i,) for i in range(n))] + [(i, j) for i, j, _ in R.neighbour_pairs(f)]
     skip = frozenset(sum(1 << i for i in a) for a in head)
-    bulk = [("masks", ab) for ab in R._chunks(SLICE_CHUNKS * R.CHUNK, R.CHUNK)]
+    bulk = [("masks", ab) for ab in chunks(SLICE_CHUNKS * R.CHUNK, R.CHUNK)]
 
     def run(ex: Any) -> str:
-        tallies = list(ex.map(R._evaluate_tally, bulk, shared=(base, False, skip)))
+        tallies = list(ex.map(R.evaluate_tally, bulk, shared=(base, False, skip)))
         t = tallies[0]
         for x in tallies[1:]:
             t = t.merged(x)

@@ -390,7 +390,7 @@ def _evaluate_list(
     return [evaluate(base, a) for a in items]
 
 
-def _evaluate_tally(
+def evaluate_tally(
     shared: tuple[Baseline, bool, frozenset[int]], item: tuple[str, object]
 ) -> Tally:
     """Task: the tally of masks ``range(start, stop)`` (skipping ``skip``) or of a list."""
@@ -544,7 +544,7 @@ def robustness(
     cache = dict(zip(head, head_records))
     tally = Tally.of([_light(a) for a in head_records], n, keep)
     skip = frozenset(_mask(a) for a in head)
-    for piece in ex.map(_evaluate_tally, bulk, shared=(base, keep, skip)):
+    for piece in ex.map(evaluate_tally, bulk, shared=(base, keep, skip)):
         tally = tally.merged(piece)
         done = tally.evaluated
         if progress is not None:

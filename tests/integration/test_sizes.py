@@ -20,7 +20,9 @@ MODULE_LINES = 800
 #: Test files of a subpackage that compare several of its modules (not one module's tests).
 CROSS_MODULE = {
     "synthesis": {"interval_methods"},  # level-set vs crossings vs Schur on the same pencils
-    "cli": {"precommit"},  # the shipped pre-commit hook, run by the real pre-commit
+    # the shipped pre-commit hook, run by the real pre-commit; every command's help and usage
+    # errors; --verbose on every command that caps lists
+    "cli": {"precommit", "usage_help", "verbose"},
 }
 
 MODULES = sorted(p for p in PKG.rglob("*.py"))
