@@ -1,7 +1,8 @@
 """Benchmarks of the executors (``--executor``): serial vs ``processes:2`` vs ``dask-local:2``.
 
 Run ``OPENBLAS_NUM_THREADS=1 python bench/executors.py`` (``--only robustness16,ensemble,...``;
-``--quick`` for small inputs).  Needs ``pip install -e '.[distributed]'``.  Prints a table and
+``--quick`` for small inputs; ``--repeat 3`` for three interleaved rounds of every row, the
+median shown).  Needs ``pip install -e '.[distributed]'``.  Prints a table and
 writes ``bench/executors.json`` (gitignored).  Measurements, not tests: nothing here is
 asserted by the test suite.
 
@@ -24,8 +25,8 @@ half bearing, gain 1 on every edge; generation is not timed):
 ``overhead``
     A task that does nothing, 2,000 times: the per-task cost of each executor.
 
-Every executor's result is compared with the serial one (JSON, timings removed); a row
-whose results differ is flagged ``DIFFERENT`` (it never should be).  The time of each row
+Every executor's result, in every round, is compared with the serial one (JSON, timings
+removed); a row whose results differ is flagged ``DIFFERENT`` (it never should be).  The time of each row
 includes starting the executor (processes, a local cluster: the ``start s`` column alone).
 """
 
@@ -35,6 +36,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import tempfile
 import time
 from collections.abc import Callable
@@ -44,6 +46,9 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 EXECUTORS = ("serial", "processes:2", "dask-local:2")
 SLICE_CHUNKS = 48
+#: Rounds of every row (``--repeat``); the table shows the median (this machine's timings
+#: vary by about 10 % from run to run).
+REPEAT = 1
 TIMING_KEYS = ("wall_time", "cost_per_run")
 
 
@@ -69,24 +74,30 @@ def _grow(n: int, seed: int = 1):  # type: ignore[no-untyped-def]
 def _timed(
     name: str, run: Callable[[Any], str], executors: tuple[str, ...]
 ) -> list[dict[str, Any]]:
-    """``run(executor) -> result text`` on each executor: start-up and total seconds."""
+    """``run(executor) -> result text`` on each executor, :data:`REPEAT` rounds interleaved
+    (serial, processes, dask, serial, ...): the median start-up and total seconds."""
     from hetform.core.executors import open_executor
 
-    rows, ref = [], None
-    for ex_name in executors:
-        t0 = time.perf_counter()
-        with open_executor(ex_name) as ex:
-            t1 = time.perf_counter()
-            out = run(ex)
-        t2 = time.perf_counter()
-        same = None if ref is None else out == ref
-        ref = out if ref is None else ref
-        rows.append(
-            {"case": name, "executor": ex_name, "start_s": t1 - t0, "total_s": t2 - t0,
-             "same": same}
-        )  # fmt: skip
-        print(f"  {name:14} {ex_name:14} {t2 - t0:9.2f} s (start {t1 - t0:.2f} s)", flush=True)
-    return rows
+    times: dict[str, list[tuple[float, float]]] = {ex: [] for ex in executors}
+    same: dict[str, bool] = {}
+    ref = None
+    for _ in range(REPEAT):
+        for ex_name in executors:
+            t0 = time.perf_counter()
+            with open_executor(ex_name) as ex:
+                t1 = time.perf_counter()
+                out = run(ex)
+            t2 = time.perf_counter()
+            ref = out if ref is None else ref
+            same[ex_name] = same.get(ex_name, True) and out == ref
+            times[ex_name].append((t1 - t0, t2 - t0))
+            print(f"  {name:14} {ex_name:14} {t2 - t0:9.2f} s (start {t1 - t0:.2f} s)", flush=True)
+    return [
+        {"case": name, "executor": ex_name, "same": same[ex_name],
+         "start_s": statistics.median(t[0] for t in ts),
+         "total_s": statistics.median(t[1] for t in ts), "runs_s": [t[1] for t in ts]}
+        for ex_name, ts in times.items()
+    ]  # fmt: skip
 
 
 def robustness_full(n: int, executors: tuple[str, ...]) -> list[dict[str, Any]]:
@@ -205,7 +216,10 @@ def main() -> None:
     ap.add_argument("--only", default=",".join(CASES), help="comma-separated rows")
     ap.add_argument("--quick", action="store_true", help="small inputs (a smoke run)")
     ap.add_argument("--executors", default=",".join(EXECUTORS))
+    ap.add_argument("--repeat", type=int, default=1, help="rounds per row (median shown)")
     args = ap.parse_args()
+    global REPEAT
+    REPEAT = max(1, args.repeat)
     executors = tuple(args.executors.split(","))
     rows: list[dict[str, Any]] = []
     for name in args.only.split(","):
@@ -216,6 +230,8 @@ def main() -> None:
     for r in rows:
         speed = serial.get(r["case"], float("nan")) / r["total_s"]
         note = []
+        if len(r["runs_s"]) > 1:
+            note.append("runs " + " ".join(f"{t:.1f}" for t in r["runs_s"]))
         if r.get("same") is False:
             note.append("DIFFERENT")
         if "slice" in r:
@@ -226,7 +242,7 @@ def main() -> None:
             f"{r['case']:14} {r['executor']:14} {r['total_s']:9.2f} {r['start_s']:8.2f} "
             f"{speed:8.2f}  {'; '.join(note)}"
         )
-    meta = {"python": platform.python_version(), "cpus": os.cpu_count(),
+    meta = {"python": platform.python_version(), "cpus": os.cpu_count(), "repeat": REPEAT,
             "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS")}  # fmt: skip
     (HERE / "executors.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
 

@@ -156,11 +156,38 @@ def _check_bytes(
     return apply_config(check_text(text, name, executor=executor), text, config)
 
 
-def _check_task(shared: tuple[Config, bool, bool], src: str) -> FileReport | None:
-    """Task: :func:`_check_file` of one of many files (``--verbose`` as in the caller)."""
+#: At most this many files in one task of ``check`` of many files.
+FILES_PER_TASK = 8
+#: Files are grouped only while every worker still gets this many tasks (load balance).
+TASKS_PER_WORKER = 16
+
+
+def file_groups(files: list[str], workers: int) -> list[tuple[str, ...]]:
+    """``files`` in order, cut into the tasks of ``check`` of many files.
+
+    A task of one small spec costs a Dask cluster about as much to schedule as to run
+    (a 12-agent spec: ~0.07 s; a task: ~5 ms of the scheduler's, the client's and the
+    worker's time), so up to :data:`FILES_PER_TASK` files go in one task, as long as each
+    of the ``workers`` still gets :data:`TASKS_PER_WORKER` tasks.  Each file is checked on
+    its own, so the grouping changes no report.
+
+    >>> file_groups(["a", "b", "c"], 2)
+    [('a',), ('b',), ('c',)]
+    >>> groups = file_groups([f"g-{i}.yaml" for i in range(100)], 2)
+    >>> len(groups), groups[0], groups[-1]
+    (34, ('g-0.yaml', 'g-1.yaml', 'g-2.yaml'), ('g-99.yaml',))
+    """
+    size = max(1, min(FILES_PER_TASK, len(files) // (TASKS_PER_WORKER * max(1, workers))))
+    return [tuple(files[i : i + size]) for i in range(0, len(files), size)]
+
+
+def _check_task(
+    shared: tuple[Config, bool, bool], group: tuple[str, ...]
+) -> list[FileReport | None]:
+    """Task: :func:`_check_file` of some of many files (``--verbose`` as in the caller)."""
     config, skip, full = shared
     with full_lists(full):  # scoped: the serial executor runs tasks in the caller's process
-        return _check_file(src, config, skip)
+        return [_check_file(src, config, skip) for src in group]
 
 
 def _check_file(
@@ -189,7 +216,9 @@ def _check_files(
     if len(files) == 1:
         return [_check_file(files[0], config, skip, executor)]
     # the workers write the findings' messages: they list what this process would (--verbose)
-    return list(executor.map(_check_task, files, shared=(config, skip, full_lists_on())))
+    groups = file_groups(files, executor.workers)
+    shared = (config, skip, full_lists_on())
+    return [rep for part in executor.map(_check_task, groups, shared=shared) for rep in part]
 
 
 def gather_sources(paths: list[Path]) -> list[Path | None]:

@@ -56,6 +56,29 @@ from hetform.core.threads import BLAS_THREADS
 T = TypeVar("T")
 R = TypeVar("R")
 
+#: Worker settings of the ``dask-local`` cluster hetform starts (a user's cluster keeps its
+#: own), so that a task runs as fast as in a plain process (``processes``); measured on the
+#: ``check`` of a 1,000-agent spec, 16 tasks: 49.7 s of task CPU with Dask's defaults,
+#: 41.7 s in plain processes.
+#:
+#: * No ``MALLOC_TRIM_THRESHOLD_`` (Dask sets 65536 for the worker processes, to hand freed
+#:   memory back to the system sooner).  Any value set disables glibc's sliding mmap
+#:   threshold: every array of 128 KiB or more is then mapped and unmapped afresh, and its
+#:   pages fault in again each time (3.2 million minor page faults in those tasks against
+#:   0.16 million).  A value set in hetform's own environment still goes through.
+#: * The statistical profiler, the event-loop tick and the memory monitor wake each worker's
+#:   event loop about 160 times a second (every 10, 20 and 100 ms); with as many workers as
+#:   cores every wake pre-empts a task (3,000-5,000 involuntary context switches per worker
+#:   in 7 s of tasks; 300-500 with these settings).  Nobody sees the profiles (the local
+#:   cluster has no dashboard) nor the tick warnings (its logs are silenced below ERROR); a
+#:   one-second memory monitor still pauses and restarts a worker that outgrows its share.
+LOCAL_WORKER_CONFIG: dict[str, Any] = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1000ms",
+    "distributed.worker.memory.monitor-interval": "1000ms",
+}
+
 #: Seconds to wait for a Dask scheduler (``dask://HOST:PORT``) before giving up (exit 2).
 CONNECT_TIMEOUT = 10.0
 #: Tasks submitted per worker ahead of the result awaited (bounds memory and keeps every
@@ -261,16 +284,23 @@ class DaskExecutor(Executor):
 
     @staticmethod
     def _local_cluster(distributed: Any, n: int) -> Any:
-        """A LocalCluster of ``n`` one-thread worker processes, no dashboard, quiet logs."""
+        """A LocalCluster of ``n`` one-thread worker processes, no dashboard, quiet logs.
+
+        Its nannies hand the configuration in force to the worker processes they start, so
+        :data:`LOCAL_WORKER_CONFIG` set here reaches the workers (and only this cluster's).
+        """
         import logging
 
-        return distributed.LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
+        import dask
+
+        with dask.config.set(LOCAL_WORKER_CONFIG):
+            return distributed.LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
 
     def _connect(self, distributed: Any, spec: ExecutorSpec, address: Any) -> None:
         try:

@@ -32,6 +32,7 @@ from hetform.analyses.robustness_results import SAFE_RECORDS, UNSAFE_REASONS
 from hetform.cli import app
 from hetform.core.errors import UsageError
 from hetform.core.executors import (
+    LOCAL_WORKER_CONFIG,
     WINDOW_PER_WORKER,
     DaskExecutor,
     Executor,
@@ -178,6 +179,39 @@ def test_a_refused_cluster_leaves_no_client_open(cluster, dask_name):
     finally:
         client.close()
     assert _close_leaked_clients(cluster.scheduler_address) == 0
+
+
+_TRIM = "MALLOC_TRIM_THRESHOLD_"
+
+
+def _worker_settings(keys: tuple[str, ...]) -> tuple[object, ...]:
+    """The worker's values of ``keys`` (configuration) and its MALLOC_TRIM_THRESHOLD_."""
+    import dask
+
+    return (*(dask.config.get(k) for k in keys), os.environ.get(_TRIM))
+
+
+def test_the_local_cluster_workers_run_quiet_and_a_users_cluster_keeps_its_settings(
+    dask_name, monkeypatch
+):
+    keys = tuple(k for k in LOCAL_WORKER_CONFIG if _TRIM not in k)
+    quiet = (*(LOCAL_WORKER_CONFIG[k] for k in keys), None)
+    # a Dask nanny leaves its pre-spawn environment in the process that runs it (here the
+    # module's cluster); hetform's own process would not have it
+    monkeypatch.delenv(_TRIM, raising=False)
+    before = _worker_settings(keys)
+    assert before[:-1] != quiet[:-1]  # Dask's defaults in this process
+    with open_executor("dask-local:2") as ex:
+        seen = ex.client.run(_worker_settings, keys)
+        assert len(seen) == 2
+        assert all(v == quiet for v in seen.values()), seen
+        assert _worker_settings(keys) == before  # not left set in this process
+    with open_executor(dask_name) as ex:  # the module's cluster: Dask's defaults
+        users = ex.client.run(_worker_settings, keys)
+    import dask
+
+    dask_trim = dask.config.get("distributed.nanny.pre-spawn-environ").get(_TRIM)
+    assert all(v == (*before[:-1], str(dask_trim)) for v in users.values()), users
 
 
 def _set_version(version: str) -> str:
@@ -471,11 +505,14 @@ def spec_folder(tmp_path_factory) -> Path:
     return folder
 
 
-def test_check_folder_same_on_every_executor(spec_folder, dask_name):
+@pytest.mark.parametrize("grouped", [False, True])
+def test_check_folder_same_on_every_executor(spec_folder, dask_name, grouped, monkeypatch):
     want = cli("check", spec_folder, "-f", "json", code=(1,)).stdout
     files = json.loads(want)["files"]
     assert len(files) == 8
     assert {f["status"] for f in files} >= {"certified", "error", "failed"}
+    if grouped:  # several files in a task: 8 files in 4 tasks of 2 on 2 workers
+        monkeypatch.setattr("hetform.analyses.batch.TASKS_PER_WORKER", 2)
     for name in executor_names(dask_name):
         assert cli("check", spec_folder, "-f", "json", "-x", name, code=(1,)).stdout == want, name
 
