@@ -263,6 +263,20 @@ class ProcessExecutor(Executor):
             )
 
 
+#: What every task needs, loaded by a fresh ``dask-local`` worker (spawned, not forked like
+#: the ``processes`` ones, it starts with nothing but Dask: 0.85 s of imports, mostly scipy's)
+#: while hetform does the part that comes before the tasks (parsing, the target shape, ...).
+WARM_MODULES = ("numpy", "scipy.linalg", "scipy.optimize", "scipy.sparse.linalg", "scipy.stats")
+
+
+def _warm() -> int:
+    import importlib
+
+    for name in WARM_MODULES:
+        importlib.import_module(name)
+    return len(WARM_MODULES)
+
+
 class DaskExecutor(Executor):
     """``dask://HOST:PORT`` or ``dask-local[:N]``: a ``distributed.Client``."""
 
@@ -270,6 +284,7 @@ class DaskExecutor(Executor):
         distributed = import_distributed(spec)
         self.spec = spec
         self._cluster = None
+        self._warming: list[Any] = []  # the warm-up tasks' futures, kept until they ran
         if spec.kind == "dask-local":
             import warnings
 
@@ -314,6 +329,11 @@ class DaskExecutor(Executor):
                 f"`dask worker tcp://{spec.address}`, or use --executor dask-local"
             ) from None
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+        if spec.kind == "dask-local":  # fresh workers: load the libraries while hetform works
+            self._warming = [
+                self.client.submit(_warm, pure=False, workers=[w])
+                for w in self.client.scheduler_info().get("workers", {})
+            ]
         if spec.kind == "dask":
             try:
                 _check_workers(self.client, spec)
@@ -344,6 +364,7 @@ class DaskExecutor(Executor):
 
     def close(self) -> None:
         client = getattr(self, "client", None)
+        self._warming = []
         if client is not None:
             client.close()
             self.client = None

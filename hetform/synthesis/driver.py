@@ -602,14 +602,20 @@ def certify_steps(
     (:mod:`hetform.core.executors`; default: here, one after the other).  A segment replays
     the structure of the steps before it (cheap), analyses every block of its first step
     afresh and goes on incrementally.  The split depends only on the number of steps, so the
-    result is the same on every executor and number of workers.
+    result is the same on every executor and number of workers (and in whatever order the
+    segments run: the last one is submitted first).
     """
     n_steps = len(merge.steps)
     shared = (formation, target, merge, tuple(float(g) for g in gains))
     per = max(settings.STEP_SEGMENT_MIN, math.ceil(n_steps / settings.STEP_SEGMENTS))
     segments = [(a, min(a + per, n_steps)) for a in range(0, n_steps, per)]
     ex = executor if executor is not None else Executor()
-    return tuple(s for part in ex.map(_certify_segment, segments, shared=shared) for s in part)
+    # The later segments hold the larger formations and cost the most (a 1,000-agent spec:
+    # 0.1 s for the first, 7.6 s for the last): they go first, so that no worker is left
+    # alone with the last big one (two workers: 20.9 s instead of 23.0 s for 41.7 s of
+    # tasks).  Each segment is computed on its own; the results are put back in step order.
+    parts = list(ex.map(_certify_segment, segments[::-1], shared=shared))[::-1]
+    return tuple(s for part in parts for s in part)
 
 
 def _certify_segment(

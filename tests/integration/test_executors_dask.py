@@ -33,6 +33,7 @@ from hetform.cli import app
 from hetform.core.errors import UsageError
 from hetform.core.executors import (
     LOCAL_WORKER_CONFIG,
+    WARM_MODULES,
     WINDOW_PER_WORKER,
     DaskExecutor,
     Executor,
@@ -184,6 +185,10 @@ def test_a_refused_cluster_leaves_no_client_open(cluster, dask_name):
 _TRIM = "MALLOC_TRIM_THRESHOLD_"
 
 
+def _loaded(names: tuple[str, ...]) -> list[str]:
+    return [n for n in names if n in sys.modules]
+
+
 def _worker_settings(keys: tuple[str, ...]) -> tuple[object, ...]:
     """The worker's values of ``keys`` (configuration) and its MALLOC_TRIM_THRESHOLD_."""
     import dask
@@ -205,6 +210,10 @@ def test_the_local_cluster_workers_run_quiet_and_a_users_cluster_keeps_its_setti
         seen = ex.client.run(_worker_settings, keys)
         assert len(seen) == 2
         assert all(v == quiet for v in seen.values()), seen
+        # the warm-up: one task per worker, loading the libraries every task needs
+        assert ex.client.gather(ex._warming) == [len(WARM_MODULES)] * 2
+        loaded = ex.client.run(_loaded, WARM_MODULES)
+        assert all(v == list(WARM_MODULES) for v in loaded.values()), loaded
         assert _worker_settings(keys) == before  # not left set in this process
     with open_executor(dask_name) as ex:  # the module's cluster: Dask's defaults
         users = ex.client.run(_worker_settings, keys)
@@ -446,7 +455,8 @@ def test_check_one_spec_certifies_its_steps_in_segments(spec40, small_segments):
         assert got == want, workers
         segments = [items for fn, items in ex.maps if fn == "_certify_segment"]
         assert len(segments) == 1 and len(segments[0]) >= 2
-        flat = [i for a, b in segments[0] for i in range(a, b)]
+        assert segments[0] == sorted(segments[0], reverse=True)  # the last (costliest) first
+        flat = [i for a, b in sorted(segments[0]) for i in range(a, b)]
         assert flat == list(range(39))
         splits.append(segments[0])
     assert splits[0] == splits[1] == splits[2]  # the split does not depend on the workers
