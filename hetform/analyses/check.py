@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -38,7 +39,14 @@ from hetform.geometry.shape import (
 )
 from hetform.geometry.structure import MergeResult, Persistence, merge_order, persistence
 from hetform.io.spec import LoadResult, load_spec, load_spec_text
-from hetform.synthesis import GainsOptions, GainsResult, StepStability, certify_steps, synthesize
+from hetform.synthesis import (
+    GainsOptions,
+    GainsResult,
+    StepStability,
+    certify_segment,
+    step_segments,
+    synthesize,
+)
 
 #: A rigid shape whose smallest singular value is below this fraction of the
 #: largest is reported as close to degenerate (slow modes, large gains needed).
@@ -383,6 +391,82 @@ def _gains_at(
     return out
 
 
+#: Tasks of the other realizations' stability analyses are about this many (a 300-agent
+#: spec's 256 realizations: 16 tasks of 16).
+REALIZATION_TASKS = 16
+
+
+def _analyses(
+    formation: Formation,
+    shape: ShapeResult,
+    mer: MergeResult,
+    gains: list[float],
+    executor: Executor | None,
+) -> tuple[Stability, tuple[Stability, ...], tuple[StepStability, ...]]:
+    """The final formation's stability, the other realizations' (up to
+    :data:`REALIZATION_STABILITY_AGENTS` agents; the target's is the final formation's) and
+    the merge steps' certificates at ``gains``: independent analyses, the tasks of
+    ``executor`` (default: here, one after the other).
+
+    The tasks are the final formation, the steps' segments
+    (:func:`hetform.synthesis.step_segments`, the last and costliest first) and groups of
+    realizations, submitted in that order; each is what the serial analysis computes, so
+    the result does not depend on the executor.
+    """
+    target = shape.positions
+    assert target is not None
+    others = (
+        [k for k in range(len(shape.realizations)) if k != shape.selected]
+        if formation.n <= REALIZATION_STABILITY_AGENTS
+        else []
+    )
+    per = max(1, -(-len(others) // REALIZATION_TASKS))
+    segments = step_segments(len(mer.steps)) if mer.valid and mer.steps else []
+    tasks: list[tuple[str, Any]] = [
+        ("final", None),
+        *(("steps", seg) for seg in segments[::-1]),
+        *(("realizations", tuple(others[a : a + per])) for a in range(0, len(others), per)),
+    ]
+    shared = (formation, target, mer, tuple(gains), tuple(shape.realizations))
+    ex = executor if executor is not None else Executor()
+    results = list(ex.map(_analysis_task, tasks, shared=shared))
+    stab = results[0]
+    steps = tuple(s for part in results[len(segments) : 0 : -1] for s in part)
+    got = dict(zip(others, (x for part in results[1 + len(segments) :] for x in part)))
+    per_real = tuple(
+        stab if k == shape.selected else got[k]
+        for k in range(len(shape.realizations))
+        if formation.n <= REALIZATION_STABILITY_AGENTS
+    )
+    return stab, per_real, steps
+
+
+def _analysis_task(
+    shared: tuple[Formation, np.ndarray, MergeResult, tuple[float, ...], tuple[np.ndarray, ...]],
+    task: tuple[str, Any],
+) -> Any:
+    """Task of :func:`_analyses`: ``("final", None)``, ``("steps", (start, stop))`` or
+    ``("realizations", (k, ...))``."""
+    formation, target, mer, gain_values, realizations = shared
+    kind, arg = task
+    gains = list(gain_values)
+    if kind == "final":
+        return stability(formation, target, gains)
+    if kind == "steps":
+        return certify_segment((formation, target, mer, gain_values), arg)
+    structure = "blocks" if formation.n > REALIZATION_BLOCKS_AGENTS else "dense"
+    return tuple(
+        stability(
+            formation,
+            realizations[k],
+            _gains_at(formation, gains, target, realizations[k]),
+            certify=False,
+            structure=structure,
+        )
+        for k in arg
+    )
+
+
 def _stability(
     formation: Formation,
     gen: GenericRigidity,
@@ -411,7 +495,7 @@ def _stability(
         )
         return None, (), ()
     gains = [float(e.gain) for e in formation.edges]  # type: ignore[arg-type]
-    stab = stability(formation, shape.positions, gains)
+    stab, per_real, steps = _analyses(formation, shape, mer, gains, executor)
     if not stab.certified:
         findings.append(
             Finding(
@@ -423,20 +507,6 @@ def _stability(
                 + ". Run `hetform gains` for the stabilizing gains",
             )
         )
-    # above REALIZATION_STABILITY_AGENTS the other realizations are not analysed (empty)
-    per_real = tuple(
-        stab
-        if k == shape.selected
-        else stability(
-            formation,
-            p,
-            _gains_at(formation, gains, shape.positions, p),
-            certify=False,
-            structure="blocks" if formation.n > REALIZATION_BLOCKS_AGENTS else "dense",
-        )
-        for k, p in enumerate(shape.realizations)
-        if formation.n <= REALIZATION_STABILITY_AGENTS
-    )
     if formation.n > REALIZATION_STABILITY_AGENTS and shape.count > 1:
         findings.append(
             Finding(
@@ -461,21 +531,18 @@ def _stability(
                 ),
             )
         )
-    steps: tuple[StepStability, ...] = ()
-    if mer.valid and mer.steps:
-        steps = certify_steps(formation, shape.positions, mer, gains, executor=executor)
-        for s in steps:
-            if not s.certified:
-                names = ", ".join(formation.agents[a].id for a in s.agents)
-                findings.append(
-                    Finding(
-                        "stability-step",
-                        "error",
-                        f"merge step {s.index} ({names}, {s.case}) is not certified stable at the "
-                        f"spec's gains (spectral abscissa {s.spectral_abscissa:.4g}); the formation "
-                        "cannot be assembled in this order with these gains",
-                    )
+    for s in steps:
+        if not s.certified:
+            names = ", ".join(formation.agents[a].id for a in s.agents)
+            findings.append(
+                Finding(
+                    "stability-step",
+                    "error",
+                    f"merge step {s.index} ({names}, {s.case}) is not certified stable at the "
+                    f"spec's gains (spectral abscissa {s.spectral_abscissa:.4g}); the formation "
+                    "cannot be assembled in this order with these gains",
                 )
+            )
     return stab, per_real, steps
 
 

@@ -56,7 +56,13 @@ components above :data:`~hetform.synthesis.settings.MARGIN_BLOCK_LIMIT` coordina
 """
 
 from hetform.synthesis import settings
-from hetform.synthesis.driver import certify_steps, default_gain, synthesize
+from hetform.synthesis.driver import (
+    certify_segment,
+    certify_steps,
+    default_gain,
+    step_segments,
+    synthesize,
+)
 from hetform.synthesis.findings import format_intervals
 from hetform.synthesis.level_set import Criterion, level_set
 from hetform.synthesis.results import (
@@ -81,10 +87,12 @@ __all__ = [
     "StepGains",
     "StepStability",
     "StepSystem",
+    "certify_segment",
     "certify_steps",
     "default_gain",
     "format_intervals",
     "level_set",
     "settings",
+    "step_segments",
     "synthesize",
 ]

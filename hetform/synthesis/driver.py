@@ -605,24 +605,39 @@ def certify_steps(
     result is the same on every executor and number of workers (and in whatever order the
     segments run: the last one is submitted first).
     """
-    n_steps = len(merge.steps)
     shared = (formation, target, merge, tuple(float(g) for g in gains))
-    per = max(settings.STEP_SEGMENT_MIN, math.ceil(n_steps / settings.STEP_SEGMENTS))
-    segments = [(a, min(a + per, n_steps)) for a in range(0, n_steps, per)]
     ex = executor if executor is not None else Executor()
     # The later segments hold the larger formations and cost the most (a 1,000-agent spec:
     # 0.1 s for the first, 7.6 s for the last): they go first, so that no worker is left
     # alone with the last big one (two workers: 20.9 s instead of 23.0 s for 41.7 s of
     # tasks).  Each segment is computed on its own; the results are put back in step order.
-    parts = list(ex.map(_certify_segment, segments[::-1], shared=shared))[::-1]
+    segments = step_segments(len(merge.steps))[::-1]
+    parts = list(ex.map(certify_segment, segments, shared=shared))[::-1]
     return tuple(s for part in parts for s in part)
 
 
-def _certify_segment(
+def step_segments(n_steps: int) -> list[tuple[int, int]]:
+    """The split of ``n_steps`` merge steps into :func:`certify_steps`' segments
+    (``[(start, stop), ...]`` in step order): at most :data:`settings.STEP_SEGMENTS`, of at
+    least :data:`settings.STEP_SEGMENT_MIN` steps, the last one shorter.
+
+    Examples
+    --------
+    >>> step_segments(120)
+    [(0, 50), (50, 100), (100, 120)]
+    >>> len(step_segments(999)), step_segments(999)[-1]
+    (16, (945, 999))
+    """
+    per = max(settings.STEP_SEGMENT_MIN, math.ceil(n_steps / settings.STEP_SEGMENTS))
+    return [(a, min(a + per, n_steps)) for a in range(0, n_steps, per)]
+
+
+def certify_segment(
     shared: tuple[Formation, np.ndarray, MergeResult, tuple[float, ...]],
     segment: tuple[int, int],
 ) -> tuple[StepStability, ...]:
-    """Task: :func:`certify_steps` of the steps ``range(*segment)`` (the earlier ones replayed)."""
+    """Task: :func:`certify_steps` of the steps ``range(*segment)`` (the earlier ones
+    replayed); ``shared`` is ``(formation, target, merge, gains)``."""
     formation, target, merge, gain_values = shared
     gains = list(gain_values)
     s0, s1 = segment

@@ -453,13 +453,52 @@ def test_check_one_spec_certifies_its_steps_in_segments(spec40, small_segments):
         ex = Recording(workers)
         got = render_json([check_text(text, str(spec40), executor=ex)])
         assert got == want, workers
-        segments = [items for fn, items in ex.maps if fn == "_certify_segment"]
-        assert len(segments) == 1 and len(segments[0]) >= 2
-        assert segments[0] == sorted(segments[0], reverse=True)  # the last (costliest) first
-        flat = [i for a, b in sorted(segments[0]) for i in range(a, b)]
+        (tasks,) = [items for fn, items in ex.maps if fn == "_analysis_task"]  # one map
+        assert tasks[0] == ("final", None)  # the final formation's stability, a task too
+        segments = [arg for kind, arg in tasks if kind == "steps"]
+        assert len(segments) >= 2
+        assert segments == sorted(segments, reverse=True)  # the last (costliest) first
+        flat = [i for a, b in sorted(segments) for i in range(a, b)]
         assert flat == list(range(39))
-        splits.append(segments[0])
+        splits.append(segments)
     assert splits[0] == splits[1] == splits[2]  # the split does not depend on the workers
+
+
+@pytest.fixture
+def small_realization_tasks(monkeypatch):
+    """At most 2 tasks of other realizations (default 16), so that they come in groups."""
+    import hetform.analyses.check as check
+
+    monkeypatch.setattr(check, "REALIZATION_TASKS", 2)
+
+
+@pytest.mark.parametrize("grouped", [False, True])
+def test_check_analyses_the_other_realizations_in_tasks(grouped, request):
+    """six-agents.yaml: 4 realizations; the 3 other than the target's are analysed in
+    tasks, each once, and the result is the serial one."""
+    if grouped:
+        request.getfixturevalue("small_realization_tasks")
+    text = SIX.read_text(encoding="utf-8")
+    want = check_text(text, str(SIX))
+    assert len(want.realization_stability) == 4
+    kinds = {s.stable for s in want.realization_stability}
+    assert kinds == {True, False}  # the spec has stable and unstable ones: both are carried
+    ex = Recording(2)
+    got = check_text(text, str(SIX), executor=ex)
+    assert render_json([got]) == render_json([want])
+    (tasks,) = [items for fn, items in ex.maps if fn == "_analysis_task"]
+    groups = [arg for kind, arg in tasks if kind == "realizations"]
+    selected = want.shape.selected
+    assert sorted(k for g in groups for k in g) == sorted({0, 1, 2, 3} - {selected})
+    assert [len(g) for g in groups] == ([2, 1] if grouped else [1, 1, 1])
+    assert got.realization_stability[selected] is got.stability  # the target's: the final's
+
+
+def test_check_with_realizations_same_on_every_executor(small_realization_tasks, dask_name):
+    want = cli("check", SIX, "-f", "json").stdout
+    assert len(json.loads(want)["files"][0]["stability"]["realizations"]) == 4
+    for name in executor_names(dask_name):
+        assert cli("check", SIX, "-f", "json", "-x", name).stdout == want, name
 
 
 def test_check_one_spec_same_on_every_executor(spec40, small_segments, dask_name):
