@@ -20,8 +20,11 @@ half bearing, gain 1 on every edge; generation is not timed):
 ``check1000``
     ``check`` of one 1,000-agent spec with gains: every merge step certified at the spec's
     gains (the part that runs on the executor) and the rest, which runs here.
+``check300``
+    ``check`` of one 300-agent spec with 10 % interconnection steps and gains: its 255
+    realizations other than the target analysed (16 tasks) beside the merge steps.
 ``check-specs``
-    ``check`` of 1,000 specs of 12 agents (one task per file).
+    ``check`` of 1,000 specs of 12 agents (up to 8 files per task).
 ``overhead``
     A task that does nothing, 2,000 times: the per-task cost of each executor.
 
@@ -159,12 +162,16 @@ def ensemble(executors: tuple[str, ...], runs: int = 1000, n: int = 100) -> list
     )
 
 
-def check_one(executors: tuple[str, ...], n: int = 1000) -> list[dict[str, Any]]:
+def check_one(
+    executors: tuple[str, ...], n: int = 1000, share: float = 0.3
+) -> list[dict[str, Any]]:
     from hetform.analyses.check import check_text
+    from hetform.analyses.generate import grow
     from hetform.io.writespec import formation_yaml
     from hetform.render.json import render_json
 
-    text = formation_yaml(_grow(n))
+    f = grow(n, seed=1, interconnection_share=share, bearing_share=0.5, gains=1.0)
+    text = formation_yaml(f)
     return _timed(
         f"check{n}", lambda ex: _strip(render_json([check_text(text, "big.yaml", executor=ex)])),
         executors,
@@ -206,6 +213,7 @@ CASES: dict[str, Callable[[tuple[str, ...], bool], list[dict[str, Any]]]] = {
     "robustness20": lambda ex, quick: robustness_slice(14 if quick else 20, ex),
     "ensemble": lambda ex, quick: ensemble(ex, runs=100 if quick else 1000),
     "check1000": lambda ex, quick: check_one(ex, n=200 if quick else 1000),
+    "check300": lambda ex, quick: check_one(ex, n=60 if quick else 300, share=0.1),
     "check-specs": lambda ex, quick: check_specs(ex, count=50 if quick else 1000),
     "overhead": lambda ex, quick: overhead(ex, tasks=200 if quick else 2000),
 }

@@ -168,8 +168,9 @@ def check(
 ) -> None:
     """Validate specs; verdicts on rigidity, persistence, leaders, realizations and merge order.
 
-    With --executor (or --jobs) several files are checked in parallel, or, for one file, the
-    certification of its merge steps at the spec's gains.
+    With --executor (or --jobs) several files are checked in parallel, or, for one file, its
+    stability analyses at the spec's gains (the final formation, the merge steps in segments,
+    the other realizations).
     """
     if report is not None and report.suffix.lower() not in (".html", ".htm"):
         err(f"--report {report}: write an .html file (the report is one HTML page)")

@@ -597,8 +597,8 @@ def certify_steps(
     coordinates).  A step is certified when every block is, and the sub-formation
     has a single sink component.
 
-    The steps are split into contiguous segments (:data:`settings.STEP_SEGMENTS`, at least
-    :data:`settings.STEP_SEGMENT_MIN` steps each), the tasks of ``executor``
+    The steps are split into contiguous segments (:func:`step_segments`: at most
+    :data:`settings.STEP_SEGMENTS`), the tasks of ``executor``
     (:mod:`hetform.core.executors`; default: here, one after the other).  A segment replays
     the structure of the steps before it (cheap), analyses every block of its first step
     afresh and goes on incrementally.  The split depends only on the number of steps, so the
@@ -618,8 +618,9 @@ def certify_steps(
 
 def step_segments(n_steps: int) -> list[tuple[int, int]]:
     """The split of ``n_steps`` merge steps into :func:`certify_steps`' segments
-    (``[(start, stop), ...]`` in step order): at most :data:`settings.STEP_SEGMENTS`, of at
-    least :data:`settings.STEP_SEGMENT_MIN` steps, the last one shorter.
+    (``[(start, stop), ...]`` in step order): at most :data:`settings.STEP_SEGMENTS`, each of
+    ``max(STEP_SEGMENT_MIN, ceil(n_steps / STEP_SEGMENTS))`` steps but the last, which holds
+    the rest.
 
     Examples
     --------

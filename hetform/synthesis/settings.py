@@ -94,10 +94,11 @@ MAXIMIZE_AGENTS = 60
 MAXIMIZE_VARIABLES = 60
 
 #: ``certify_steps`` splits the merge steps into at most :data:`STEP_SEGMENTS` contiguous
-#: segments of at least :data:`STEP_SEGMENT_MIN` steps, the tasks of an executor.  The split
+#: segments of ``max(STEP_SEGMENT_MIN, ceil(steps / STEP_SEGMENTS))`` steps, the last one
+#: holding the rest (it may be shorter), the tasks of an executor.  The split
 #: depends on the number of steps only (not on the executor or its workers): a segment
 #: analyses its first step's blocks afresh, and the order in which certificates are tried
 #: depends on a block's history (``ComponentTracker.cert_ill``), so another split may change
-#: the last bits of an abscissa.  Specs of fewer than 2 x STEP_SEGMENT_MIN steps are one segment.
+#: the last bits of an abscissa.  Specs of at most STEP_SEGMENT_MIN steps are one segment.
 STEP_SEGMENTS = 16
 STEP_SEGMENT_MIN = 50
