@@ -11,16 +11,16 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
+from hetform.analyses.check_stability import analyses
 from hetform.analyses.verbosity import list_limit
 from hetform.core.executors import Executor
-from hetform.core.model import DISTANCE, Finding, Formation
+from hetform.core.model import Finding, Formation
 from hetform.core.rules import sort_findings
 from hetform.core.threads import one_blas_thread
-from hetform.dynamics import Stability, largest_component, stability
+from hetform.dynamics import Stability, largest_component
 from hetform.geometry.pebble import GenericRigidity, generic_rigidity
 from hetform.geometry.rigidity import (
     MAX_DENSE_AGENTS,
@@ -39,14 +39,7 @@ from hetform.geometry.shape import (
 )
 from hetform.geometry.structure import MergeResult, Persistence, merge_order, persistence
 from hetform.io.spec import LoadResult, load_spec, load_spec_text
-from hetform.synthesis import (
-    GainsOptions,
-    GainsResult,
-    StepStability,
-    certify_segment,
-    step_segments,
-    synthesize,
-)
+from hetform.synthesis import GainsOptions, GainsResult, StepStability, synthesize
 
 #: A rigid shape whose smallest singular value is below this fraction of the
 #: largest is reported as close to degenerate (slow modes, large gains needed).
@@ -60,11 +53,6 @@ DENSE_RANK_AGENTS = 200
 #: Largest formation for which ``check`` also certifies the stability of every
 #: enumerated realization other than the selected one (each is a full analysis).
 REALIZATION_STABILITY_AGENTS = 500
-#: Above this many agents the other realizations' verdicts come from the block-triangular
-#: path (:func:`hetform.dynamics.block_stability`: the spectrum is the union of the strongly
-#: connected blocks' spectra, so the verdict is the dense one at O(sum b^3) instead of
-#: O(n^3)); below it from the dense reduced matrix, like the target's.
-REALIZATION_BLOCKS_AGENTS = 100
 #: ``check`` certifies the spec's gains only when the largest strongly connected component
 #: of the sensing digraph has at most this many coordinates (2 per agent): every merge step
 #: that changes it costs dense O(b^3) work, so beyond it the run would take hours; a
@@ -370,103 +358,6 @@ def rank_at_shape(
     return None, [unchecked]
 
 
-def _gains_at(
-    formation: Formation, gains: list[float], target: np.ndarray, q: np.ndarray
-) -> list[float]:
-    """Gains under which ``stability(formation, q, .)`` is the real closed loop linearized at
-    the realization ``q``.
-
-    The bearing law's scale ``|z*|`` is a constant of the controller taken from the designed
-    target (docs/theory.md sec. 1), while ``stability(formation, q, ...)`` takes it from
-    ``q``; at ``q`` a bearing edge's block is ``k |z*_target| / |z_q| (I - g g^T)``, i.e. gain
-    ``k |z*_target| / |z_q|`` with ``q``'s own lengths (sec. 14.1).
-    """
-    out = list(gains)
-    for i, e in enumerate(formation.edges):
-        if e.kind != DISTANCE:
-            out[i] = gains[i] * float(
-                np.linalg.norm(target[e.head] - target[e.tail])
-                / np.linalg.norm(q[e.head] - q[e.tail])
-            )
-    return out
-
-
-#: Tasks of the other realizations' stability analyses are about this many (a 300-agent
-#: spec's 256 realizations: 16 tasks of 16).
-REALIZATION_TASKS = 16
-
-
-def _analyses(
-    formation: Formation,
-    shape: ShapeResult,
-    mer: MergeResult,
-    gains: list[float],
-    executor: Executor | None,
-) -> tuple[Stability, tuple[Stability, ...], tuple[StepStability, ...]]:
-    """The final formation's stability, the other realizations' (up to
-    :data:`REALIZATION_STABILITY_AGENTS` agents; the target's is the final formation's) and
-    the merge steps' certificates at ``gains``: independent analyses, the tasks of
-    ``executor`` (default: here, one after the other).
-
-    The tasks are the final formation, the steps' segments
-    (:func:`hetform.synthesis.step_segments`, the last and costliest first) and groups of
-    realizations, submitted in that order; each is what the serial analysis computes, so
-    the result does not depend on the executor.
-    """
-    target = shape.positions
-    assert target is not None
-    others = (
-        [k for k in range(len(shape.realizations)) if k != shape.selected]
-        if formation.n <= REALIZATION_STABILITY_AGENTS
-        else []
-    )
-    per = max(1, -(-len(others) // REALIZATION_TASKS))
-    segments = step_segments(len(mer.steps)) if mer.valid and mer.steps else []
-    tasks: list[tuple[str, Any]] = [
-        ("final", None),
-        *(("steps", seg) for seg in segments[::-1]),
-        *(("realizations", tuple(others[a : a + per])) for a in range(0, len(others), per)),
-    ]
-    shared = (formation, target, mer, tuple(gains), tuple(shape.realizations))
-    ex = executor if executor is not None else Executor()
-    results = list(ex.map(_analysis_task, tasks, shared=shared))
-    stab = results[0]
-    steps = tuple(s for part in results[len(segments) : 0 : -1] for s in part)
-    got = dict(zip(others, (x for part in results[1 + len(segments) :] for x in part)))
-    per_real = tuple(
-        stab if k == shape.selected else got[k]
-        for k in range(len(shape.realizations))
-        if formation.n <= REALIZATION_STABILITY_AGENTS
-    )
-    return stab, per_real, steps
-
-
-def _analysis_task(
-    shared: tuple[Formation, np.ndarray, MergeResult, tuple[float, ...], tuple[np.ndarray, ...]],
-    task: tuple[str, Any],
-) -> Any:
-    """Task of :func:`_analyses`: ``("final", None)``, ``("steps", (start, stop))`` or
-    ``("realizations", (k, ...))``."""
-    formation, target, mer, gain_values, realizations = shared
-    kind, arg = task
-    gains = list(gain_values)
-    if kind == "final":
-        return stability(formation, target, gains)
-    if kind == "steps":
-        return certify_segment((formation, target, mer, gain_values), arg)
-    structure = "blocks" if formation.n > REALIZATION_BLOCKS_AGENTS else "dense"
-    return tuple(
-        stability(
-            formation,
-            realizations[k],
-            _gains_at(formation, gains, target, realizations[k]),
-            certify=False,
-            structure=structure,
-        )
-        for k in arg
-    )
-
-
 def _stability(
     formation: Formation,
     gen: GenericRigidity,
@@ -495,7 +386,14 @@ def _stability(
         )
         return None, (), ()
     gains = [float(e.gain) for e in formation.edges]  # type: ignore[arg-type]
-    stab, per_real, steps = _analyses(formation, shape, mer, gains, executor)
+    stab, per_real, steps = analyses(
+        formation,
+        shape,
+        mer,
+        gains,
+        executor,
+        realizations=formation.n <= REALIZATION_STABILITY_AGENTS,
+    )
     if not stab.certified:
         findings.append(
             Finding(

@@ -453,7 +453,7 @@ def test_check_one_spec_certifies_its_steps_in_segments(spec40, small_segments):
         ex = Recording(workers)
         got = render_json([check_text(text, str(spec40), executor=ex)])
         assert got == want, workers
-        (tasks,) = [items for fn, items in ex.maps if fn == "_analysis_task"]  # one map
+        (tasks,) = [items for fn, items in ex.maps if fn == "analysis_task"]  # one map
         assert tasks[0] == ("final", None)  # the final formation's stability, a task too
         segments = [arg for kind, arg in tasks if kind == "steps"]
         assert len(segments) >= 2
@@ -467,9 +467,9 @@ def test_check_one_spec_certifies_its_steps_in_segments(spec40, small_segments):
 @pytest.fixture
 def small_realization_tasks(monkeypatch):
     """At most 2 tasks of other realizations (default 16), so that they come in groups."""
-    import hetform.analyses.check as check
+    import hetform.analyses.check_stability as tasks
 
-    monkeypatch.setattr(check, "REALIZATION_TASKS", 2)
+    monkeypatch.setattr(tasks, "REALIZATION_TASKS", 2)
 
 
 @pytest.mark.parametrize("grouped", [False, True])
@@ -486,7 +486,7 @@ def test_check_analyses_the_other_realizations_in_tasks(grouped, request):
     ex = Recording(2)
     got = check_text(text, str(SIX), executor=ex)
     assert render_json([got]) == render_json([want])
-    (tasks,) = [items for fn, items in ex.maps if fn == "_analysis_task"]
+    (tasks,) = [items for fn, items in ex.maps if fn == "analysis_task"]
     groups = [arg for kind, arg in tasks if kind == "realizations"]
     selected = want.shape.selected
     assert sorted(k for g in groups for k in g) == sorted({0, 1, 2, 3} - {selected})

@@ -103,6 +103,7 @@ MODULES: dict[str, list[str]] = {
     "analyses": [
         "analyses.verbosity",
         "analyses.generate",
+        "analyses.check_stability",
         "analyses.check",
         "analyses.robustness_results",
         "analyses.robustness",

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import hetform.analyses.check as check_mod
+import hetform.analyses.check_stability as check_stability
 from hetform.analyses.check import check_formation
 from hetform.analyses.generate import grow
 from hetform.core.model import BEARING, DISTANCE, make_formation
@@ -331,9 +332,9 @@ def test_other_realizations_block_verdicts_equal_dense(monkeypatch):
     # the other realizations of a grown formation: block-triangular verdicts (used above
     # REALIZATION_BLOCKS_AGENTS) against the dense reduced matrix, realization by realization
     f = grow(40, seed=1, interconnection_share=0.2, gains=1.0)
-    monkeypatch.setattr(check_mod, "REALIZATION_BLOCKS_AGENTS", 10**9)
+    monkeypatch.setattr(check_stability, "REALIZATION_BLOCKS_AGENTS", 10**9)
     dense = check_formation(f).realization_stability
-    monkeypatch.setattr(check_mod, "REALIZATION_BLOCKS_AGENTS", 0)
+    monkeypatch.setattr(check_stability, "REALIZATION_BLOCKS_AGENTS", 0)
     blocks = check_formation(f).realization_stability
     assert len(dense) == len(blocks) >= 16
     assert any(not s.stable for s in dense) and any(s.stable for s in dense)

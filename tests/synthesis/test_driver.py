@@ -25,7 +25,8 @@ from hetform.core.model import make_formation
 from hetform.dynamics import jacobian, reduced_matrix, stability, velocity
 from hetform.geometry.shape import max_error, realize
 from hetform.geometry.structure import merge_order
-from hetform.synthesis import Interval, synthesize
+from hetform.synthesis import Interval, step_segments, synthesize
+from hetform.synthesis import settings as syn_settings
 from tests.synthesis.helpers import (
     HI,
     I2,
@@ -776,3 +777,30 @@ def test_min_rate_gain_of_the_core_pair_is_half_R():
     for R in (0.05, 0.8, 12.0):
         res = gains_formation(f, options=GainsOptions(min_rate=R)).result
         assert res.steps[0].min_rate_gain == pytest.approx(R / 2, rel=1e-6)
+
+
+# ------------------------------------------------ step_segments (docs/theory.md sec. 18.1)
+
+
+@pytest.mark.parametrize("n", [0, 1, 49, 50, 99, 100, 101, 799, 800, 801, 999, 5000])
+def test_segments_cover_the_steps_in_order_within_the_limits(n):
+    segs = step_segments(n)
+    assert [i for a, b in segs for i in range(a, b)] == list(range(n))  # each step once
+    assert len(segs) <= syn_settings.STEP_SEGMENTS
+    assert all(b - a >= syn_settings.STEP_SEGMENT_MIN for a, b in segs[:-1])
+    # up to STEP_SEGMENT_MIN steps: one segment; 51 to 100: two (the second the rest)
+    if 0 < n <= syn_settings.STEP_SEGMENT_MIN:
+        assert segs == [(0, n)]
+    elif syn_settings.STEP_SEGMENT_MIN < n <= 2 * syn_settings.STEP_SEGMENT_MIN:
+        assert segs == [(0, syn_settings.STEP_SEGMENT_MIN), (syn_settings.STEP_SEGMENT_MIN, n)]
+    # equal lengths but the last: the length is ceil(n / 16), at least 50
+    lengths = {b - a for a, b in segs[:-1]}
+    assert len(lengths) <= 1
+    if lengths:
+        assert lengths == {max(syn_settings.STEP_SEGMENT_MIN, -(-n // syn_settings.STEP_SEGMENTS))}
+
+
+def test_999_steps_are_16_segments_of_63():
+    # 999 / 16 = 62.4 -> 63 steps each; 15 x 63 = 945, the last has 54
+    segs = step_segments(999)
+    assert len(segs) == 16 and segs[0] == (0, 63) and segs[-1] == (945, 999)
